@@ -25,7 +25,9 @@ def test_design_json_has_the_documented_keys():
     assert data["worm"]["axial_shift_mm"] == pytest.approx(1.4308, abs=1e-4)
     assert data["worm"]["u_max_mm"] == pytest.approx(19.491, abs=1e-3)
     lathe = data["lathe"]["worm"]
-    assert [c["height_mm"] for c in lathe["cutters"]] == pytest.approx([10.55, -10.55])
+    # ISO lathe frame: T1 (right-side) at Y = -rb, which is above centre at the default front tool post
+    assert [c["y_mm"] for c in lathe["cutters"]] == pytest.approx([-10.55, 10.55])
+    assert [c["above_centre_mm"] for c in lathe["cutters"]] == pytest.approx([10.55, -10.55])
     assert data["generation"]["ratio"] == {"hob_revs": 30, "table_revs": 1}
 
 
@@ -91,6 +93,8 @@ def test_design_json_values_are_the_papers_and_signs_follow_the_hand(tmp_path):
     assert lh["worm"]["screw_parameter_mm"] == -4.0 and lh["worm"]["hand"] == "left"
     assert lh["worm"]["lead_mm"] == pytest.approx(w["lead_mm"], abs=1e-12)
     assert lh["generation"]["table_direction_sign"] == -data["generation"]["table_direction_sign"] == -1
-    assert [c["height_mm"] for c in lh["lathe"]["worm"]["cutters"]] == pytest.approx([-10.55, 10.55])
+    assert [c["y_mm"] for c in lh["lathe"]["worm"]["cutters"]] == pytest.approx([10.55, -10.55])
+    assert lh["generation"]["machine_c_per_b"] == {"numerator": 1, "denominator": 30}
+    assert data["generation"]["machine_c_per_b"] == {"numerator": -1, "denominator": 30}
     assert lh["lathe"]["worm"]["feed_direction"].startswith("+Z")
     assert data["lathe"]["worm"]["feed_direction"].startswith("-Z")

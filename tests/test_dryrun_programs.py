@@ -12,8 +12,8 @@ from conftest import REFERENCE_OVERRIDES, design_from
 from sim.dryrun import checks
 from sim.dryrun import wheel_cut as wcut
 from sim.dryrun import worm_cut as wc
-from sim.dryrun.motion import (program_lines, wheel_motion_from_program, wheel_motion_from_pushed,
-                               worm_motion_from_program, worm_motion_from_pushed)
+from sim.dryrun.motion import program_lines, wheel_motion_from_pushed, worm_motion_from_pushed
+from wormcam.dryrun_outputs import simulate_program
 from wormcam import program as pg
 from wormcam.programs import hobbing_program_for, lathe_program_for
 
@@ -31,6 +31,13 @@ def _read(prog, dialect):
     return back, program_lines(back, text, dialect), text
 
 
+def _sim(design, program, lines, part="worm"):
+    """The cut of ``program`` as the machine simulator runs it (machine definition, tool table, blank)."""
+    run = simulate_program(design, program, lines, part=part)
+    assert [v for v in run["violations"] if v["check"] in ("rapid_collision", "gouge", "tool_not_clear")] == []
+    return run["motion"]
+
+
 def _dialects(kind):
     return [n for n in postprocessors.dialect_names() if kind in postprocessors.get_dialect(n).kinds]
 
@@ -43,7 +50,7 @@ def two_start():
 @pytest.mark.parametrize("dialect", _dialects("lathe"))
 def test_lathe_programs_read_back_cut_the_worm_within_1um(dialect, two_start):
     back, lines, _ = _read(lathe_program_for(two_start), dialect)
-    r = wc.dry_run_worm(worm_motion_from_program(back, two_start.worm, lines, y_axis_up=two_start.job.lathe.y_axis_up), two_start.worm)
+    r = wc.dry_run_worm(_sim(two_start, back, lines), two_start.worm)
     assert r["passed"] and r["max_deviation_um"] < TOL_UM
     assert all(len(s["spaces"]) == 2 and not s["missing"] for s in r["sections"])
     assert checks.check_program(back, two_start.job, lines) == []
@@ -53,7 +60,7 @@ def test_lathe_programs_read_back_cut_the_worm_within_1um(dialect, two_start):
 @pytest.mark.parametrize("dialect", _dialects("hobbing"))
 def test_hobbing_programs_read_back_cut_the_wheel_within_1um(dialect, mode, two_start):
     back, lines, _ = _read(hobbing_program_for(two_start, mode), dialect)
-    m = wheel_motion_from_program(back, two_start.hob, lines)
+    m = _sim(two_start, back, lines)
     assert m.mode == mode and m.ratio == Fraction(41, 2)
     r = wcut.dry_run_wheel(m, two_start, faces=[0.0, two_start.wheel.face_width / 3])
     assert r["passed"] and r["max_deviation_um"] < TOL_UM
@@ -67,9 +74,9 @@ def _replace(prog, pred, **changes):
 
 def test_a_29_to_1_coupling_in_a_linuxcnc_program_fails():
     d = design_from({})
-    bad = _replace(hobbing_program_for(d), lambda c: isinstance(c, pg.GearCouplingOn), ratio=Fraction(1, 29))
+    bad = _replace(hobbing_program_for(d), lambda c: isinstance(c, pg.GearCouplingOn), ratio=Fraction(-1, 29))
     back, lines, _ = _read(bad, "linuxcnc")          # coordinated B/C moves at 1:29
-    m = wheel_motion_from_program(back, d.hob, lines)
+    m = _sim(d, back, lines)
     assert m.ratio == 29
     r = wcut.dry_run_wheel(m, d, faces=[0.0])
     assert not r["passed"] and r["sections"][0]["teeth_at_pitch_circle"] == 29
@@ -81,7 +88,7 @@ def test_centre_distance_and_cross_angle_mistakes_in_programs_fail():
     a_final = min(c.x for c in prog.commands if isinstance(c, pg.Feed) and c.x is not None)
     off = _replace(prog, lambda c: isinstance(c, pg.Feed) and c.x == a_final, x=a_final + 0.1)
     back, lines, _ = _read(off, "sinumerik")
-    r = wcut.dry_run_wheel(wheel_motion_from_program(back, d.hob, lines), d, faces=[0.0])
+    r = wcut.dry_run_wheel(_sim(d, back, lines), d, faces=[0.0])
     assert not r["passed"] and r["max_deviation_um"] == pytest.approx(34.2, abs=1.0)   # 0.1 sin(20 deg)
     # for the right reason: every tooth 2 * 0.1 * tan(20.02 deg) = 73 um thicker, none missing
     t = r["sections"][0]["tooth_thickness_at_pitch_mm"]
@@ -91,7 +98,7 @@ def test_centre_distance_and_cross_angle_mistakes_in_programs_fail():
     assert swivel != 0
     flipped = _replace(prog, lambda c: getattr(c, "a", None) is not None, a=-swivel)
     back, lines, _ = _read(flipped, "fanuc")
-    m = wheel_motion_from_program(back, d.hob, lines)
+    m = _sim(d, back, lines)
     assert m.cross_angle == pytest.approx(math.radians(90 - swivel), abs=1e-5)   # A word to 1e-4 deg
     r = wcut.dry_run_wheel(m, d)
     assert not r["passed"] and r["max_deviation_um"] > 100
@@ -100,9 +107,10 @@ def test_centre_distance_and_cross_angle_mistakes_in_programs_fail():
 def test_cutter_height_and_missing_start_in_programs_fail(two_start):
     prog = lathe_program_for(two_start)
     ys = sorted({c.y for c in prog.commands if getattr(c, "y", None) is not None})
-    high = _replace(prog, lambda c: getattr(c, "y", None) == ys[-1], y=ys[-1] + 0.1)   # 0.1 mm further off centre
+    # T1 (right-side cutter, left flank) sits at Y = -rb on a right-hand worm: move it 0.1 mm further off centre
+    high = _replace(prog, lambda c: getattr(c, "y", None) == ys[0], y=ys[0] - 0.1)
     back, lines, _ = _read(high, "linuxcnc")
-    r = wc.dry_run_worm(worm_motion_from_program(back, two_start.worm, lines, y_axis_up=two_start.job.lathe.y_axis_up), two_start.worm)
+    r = wc.dry_run_worm(_sim(two_start, back, lines), two_start.worm)
     assert not r["passed"]
     # the edge moves within the flank's tangent plane, so the flanks stay (space width to 0.1 um);
     # the tip of that cutter (right-side, left flank) sits at hypot(rg, rb + 0.1): the root under it
@@ -118,7 +126,7 @@ def test_cutter_height_and_missing_start_in_programs_fail(two_start):
     one = dataclasses.replace(prog, commands=tuple(c for c in prog.commands
                                                    if not (isinstance(c, pg.SyncMove) and c.start_angle_deg)))
     back, lines, _ = _read(one, "sinumerik")
-    r = wc.dry_run_worm(worm_motion_from_program(back, two_start.worm, lines, y_axis_up=two_start.job.lathe.y_axis_up), two_start.worm)
+    r = wc.dry_run_worm(_sim(two_start, back, lines), two_start.worm)
     assert not r["passed"] and all(len(s["missing"]) == 1 for s in r["sections"])
 
 
@@ -186,7 +194,7 @@ def test_a_program_without_the_generating_dwell_fails():
     prog = hobbing_program_for(d)
     no_dwell = dataclasses.replace(prog, commands=tuple(c for c in prog.commands if not isinstance(c, pg.Dwell)))
     back, lines, _ = _read(no_dwell, "sinumerik")
-    m = wheel_motion_from_program(back, d.hob, lines)
+    m = _sim(d, back, lines)
     assert m.dwell_table_revs == 0 and m.radial_feed_mm_per_table_rev == pytest.approx(0.2, rel=1e-3)
     r = wcut.dry_run_wheel(m, d, faces=[0.0])
     assert not r["passed"]
@@ -201,14 +209,14 @@ def test_a_program_without_the_generating_dwell_fails():
 def test_other_reference_designs_through_programs(name):
     d = design_from(REFERENCE_OVERRIDES[name])
     back, lines, _ = _read(lathe_program_for(d), "linuxcnc")
-    rw = wc.dry_run_worm(worm_motion_from_program(back, d.worm, lines, y_axis_up=d.job.lathe.y_axis_up), d.worm)
+    rw = wc.dry_run_worm(_sim(d, back, lines), d.worm)
     assert rw["passed"] and rw["max_deviation_um"] < TOL_UM
     back, lines, _ = _read(lathe_program_for(d, "hob"), "fanuc")
-    rh = wc.dry_run_worm(worm_motion_from_program(back, d.hob, lines, part="hob", y_axis_up=d.job.lathe.y_axis_up),
+    rh = wc.dry_run_worm(_sim(d, back, lines, "hob"),
                          d.hob)
     assert rh["passed"] and rh["max_deviation_um"] < TOL_UM
     back, lines, _ = _read(hobbing_program_for(d), "linuxcnc")
-    r = wcut.dry_run_wheel(wheel_motion_from_program(back, d.hob, lines), d, faces=[0.0, d.wheel.face_width / 3])
+    r = wcut.dry_run_wheel(_sim(d, back, lines), d, faces=[0.0, d.wheel.face_width / 3])
     assert r["passed"] and r["max_deviation_um"] < TOL_UM
 
 
@@ -264,7 +272,8 @@ def test_pushed_cutter_0_1mm_off_its_height_fails_on_its_flank(two_start):
     radius), so the edge, 0.1 mm higher, reaches the pitch radius off the flank: the space comes
     out 32 um wide, the phase fit shares it between both flanks (16 um each)."""
     h = _pushed(two_start).values["cutter_right.height_mm"]
-    r = wc.dry_run_worm(worm_motion_from_pushed(_pushed(two_start, **{"cutter_right.height_mm": h + 0.1}),
+    off = h + math.copysign(0.1, h)                          # 0.1 mm further off centre, whichever side
+    r = wc.dry_run_worm(worm_motion_from_pushed(_pushed(two_start, **{"cutter_right.height_mm": off}),
                                                 two_start.worm), two_start.worm)
     assert not r["passed"]
     for sec in r["sections"]:

@@ -74,7 +74,7 @@ def test_stage_reports_a_wrong_program_in_checks_failed(tmp_path):
     d = design_from({})
     prog = hobbing_program_for(d)
     bad = dataclasses.replace(prog, commands=tuple(
-        dataclasses.replace(c, ratio=Fraction(1, 29)) if isinstance(c, pg.GearCouplingOn) else c
+        dataclasses.replace(c, ratio=Fraction(-1, 29)) if isinstance(c, pg.GearCouplingOn) else c
         for c in prog.commands))
     report = {"checks_failed": [], "outputs": [], "_shared": _shared(d, {("hob-radial", "fanuc"): bad})}
     dry = dry_run(d, tmp_path, report, sections=1, study=False, sources=("programs",))

@@ -63,7 +63,7 @@ def test_radial_infeed_passes():
 
 def test_cutter_off_its_height_fails():
     d = design_from({})
-    r = _run(d, settings_=_first_cutter(lathe_settings(d), lambda c0: {"height": c0.height + 0.1}))
+    r = _run(d, settings_=_first_cutter(lathe_settings(d), lambda c0: {"model_y": c0.model_y + 0.1}))
     assert not r["passed"]
     sp = r["sections"][0]["spaces"][0]
     # The edge moves within the tangent plane of the involute helicoid (its normal has no y

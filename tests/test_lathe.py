@@ -17,7 +17,10 @@ def test_paper_cutters_sit_at_plus_minus_rb_with_tip_at_rg(paper_design):
     right_side, left_side = s.cutters
     assert (right_side.name, right_side.flank) == ("right-side", "left")
     assert (left_side.name, left_side.flank) == ("left-side", "right")
-    assert right_side.height == pytest.approx(10.55) and left_side.height == pytest.approx(-10.55)
+    # model frame S2: y = sigma*hand*rb; ISO lathe frame: Y = -y (half turn about Z); front tool post: -Y is up
+    assert right_side.model_y == pytest.approx(10.55) and left_side.model_y == pytest.approx(-10.55)
+    assert right_side.machine_y == pytest.approx(-10.55) and left_side.machine_y == pytest.approx(10.55)
+    assert right_side.above_centre == pytest.approx(10.55) and left_side.above_centre == pytest.approx(-10.55)
     for c in s.cutters:
         assert math.degrees(c.edge_angle) == pytest.approx(20.7641, abs=1e-4)
         assert c.tip_x == pytest.approx(28.6013, abs=1e-4)
@@ -34,7 +37,7 @@ def test_left_hand_swaps_cutter_heights_and_feed_direction():
     rh = lathe_settings(design_from({}))
     lh = lathe_settings(design_from({"worm.hand": "left"}))
     for a, b in zip(rh.cutters, lh.cutters):
-        assert b.height == -a.height and b.flank == a.flank and b.tip_z == a.tip_z
+        assert b.machine_y == -a.machine_y and b.flank == a.flank and b.tip_z == a.tip_z
     assert lh.z_start == -rh.z_start and lh.z_end == -rh.z_end
 
 
@@ -144,6 +147,7 @@ def test_setup_sheet_and_program_agree_on_each_cutters_height(hand, right_side_w
     prog = lathe_program(s, d)
     ys = [c.y for c in prog if isinstance(c, pg.Rapid) and c.y is not None]
     sign = 1 if right_side_where == "ABOVE" else -1
-    assert ys == [sign * 10.55, -sign * 10.55]            # T1 right-side, then T2 left-side, +Y up
+    # T1 right-side, then T2 left-side; the default front tool post has +Y down: above is -Y
+    assert ys == [-sign * 10.55, sign * 10.55]
     notes = [c.text for c in prog if isinstance(c, pg.Comment) and "cuts the" in c.text]
     assert f"10.5500 mm {right_side_where} centre" in notes[0] and f"10.5500 mm {other} centre" in notes[1]

@@ -140,7 +140,7 @@ def test_x_words_are_twice_the_horizontal_distance(paper_design, dialect, opcode
     # diameter words: 2 x tip_x rounded to the word's decimals
     assert all(abs(x - 2 * t) <= 0.5 * 10**-places + 1e-12 for x, t in zip(xs, planned))
     # and not the tip's real diameter 2*sqrt(x^2 + rb^2), which differs by several mm here
-    rb = abs(s.cutters[0].height)
+    rb = abs(s.cutters[0].machine_y)
     assert abs(xs[-1] - 2 * math.hypot(planned[-1], rb)) > 1.0
 
 
@@ -173,22 +173,22 @@ def test_fanuc_lead_and_spindle_words(paper_design):
 
 
 def test_exact_ratio_words_prime_teeth():
-    """41 teeth, 2 starts: every dialect carries 2:41 exactly, both hands."""
+    """41 teeth, 2 starts: every dialect carries 2:41 exactly, both hands, with the ISO sign (fact 5)."""
     for case, sign in (("two-start-41", 1),):
         d = design_from(REFERENCE_OVERRIDES[case])
         radial = hobbing_program_for(d, "radial")
-        assert "G81 T41 L2\n" in render(radial, "fanuc")
-        assert 'EGON(C,"FINE",B,2,41)' in render(radial, "sinumerik")
+        assert "G81 T41 L-2\n" in render(radial, "fanuc")
+        assert 'EGON(C,"FINE",B,-2,41)' in render(radial, "sinumerik")
         doc = json.loads(render(radial, "plcopen"))
         (gear,) = [s for s in doc["steps"] if s.get("fb") == "MC_GearIn"]
-        assert (gear["RatioNumerator"], gear["RatioDenominator"]) == (2, 41)
+        assert (gear["RatioNumerator"], gear["RatioDenominator"]) == (-2, 41)
         for name in DIALECTS:
             (on,) = [c for c in read_program(render(radial, name), name) if isinstance(c, pg.GearCouplingOn)] or [None]
             if on is not None:
-                assert on.ratio == Fraction(2, 41)
+                assert on.ratio == Fraction(-2, 41)
     left = hobbing_program_for(design_from(REFERENCE_OVERRIDES["paper-left"]), "radial")
-    assert "G81 T30 L-1\n" in render(left, "fanuc")
-    assert 'EGON(C,"FINE",B,-1,30)' in render(left, "sinumerik")
+    assert "G81 T30 L1\n" in render(left, "fanuc")
+    assert 'EGON(C,"FINE",B,1,30)' in render(left, "sinumerik")
 
 
 @pytest.mark.parametrize("limit", [2**31 - 1, 32767])
@@ -197,10 +197,11 @@ def test_sinumerik_differential_best_rational_and_reported(limit):
     s = hobbing_settings(d, "tangential")
     dia = get_dialect("sinumerik", word_limit=limit)
     text = dia.render(hobbing_program(s, d))
-    m = re.search(r'EGON\(C,"FINE",B,2,41,Y,(-?\d+),(\d+)\)', text)
+    m = re.search(r'EGON\(C,"FINE",B,-2,41,Y,(-?\d+),(\d+)\)', text)
     num, den = int(m.group(1)), int(m.group(2))
     assert max(abs(num), den) <= limit
-    value = s.differential_deg_per_mm
+    value = s.c_deg_per_mm_y
+    assert value > 0                      # ISO fact 6: +360 / (pi m z2) deg of C per mm of +Y, either hand
     ap = approximate(value, limit, s.tangential_end - s.tangential_start, d.wheel.r_pitch)
     assert Fraction(num, den) == ap.fraction
     # over the whole travel the approximation costs far less than a micrometre at the pitch circle
@@ -213,11 +214,10 @@ def test_sinumerik_differential_best_rational_and_reported(limit):
 def test_fanuc_helical_compensation_gives_the_differential():
     d = design_from(REFERENCE_OVERRIDES["two-start-41"])
     text = render(hobbing_program_for(d, "tangential"), "fanuc")
-    assert "G81 T41 L2 Q4.00000 P-90.0000" in text
+    assert "G81 T41 L-2 Q4.00000 P90.0000" in text
     # the control's formula 360 sin(P) / (pi T Q) reproduces the planned differential exactly here (Q = m)
     s = hobbing_settings(d, "tangential")
-    assert 360 * math.sin(math.radians(-90)) / (math.pi * 41 * 4.0) == pytest.approx(s.differential_deg_per_mm,
-                                                                                     rel=1e-15)
+    assert 360 * math.sin(math.radians(90)) / (math.pi * 41 * 4.0) == pytest.approx(s.c_deg_per_mm_y, rel=1e-15)
 
 
 # ------------------------------------------------------------------ property: valid designs render everywhere
@@ -307,42 +307,45 @@ def test_fanuc_egb_word_ranges():
 @pytest.mark.parametrize("hand", ["right", "left"])
 @pytest.mark.parametrize("direction", ["cw", "ccw"])
 def test_table_direction_words_by_hand_and_hob_direction(hand, direction):
-    """The table turns table_sign = hob_sign * hand in every dialect, both hands, both hob directions.
+    """The table turns -hob direction * hand on the ISO C axis in every dialect, both hands, both hob directions.
 
-    Position-coupled words (EGON, MC_GearIn, LinuxCNC's C per B) carry C/B = hand*z1/z2 whatever
-    the hob's direction; Fanuc's L is the absolute direction of C, so it is table_sign * z1 and
-    the reader divides the M3/M4 direction back out.
+    ISO 841 fact 5: a right-hand hob turning +B drives the table -C.  Position-coupled words
+    (EGON, MC_GearIn, LinuxCNC's C per B) carry C/B = -hand*z1/z2 whatever the hob's direction;
+    Fanuc's L is the absolute direction of C, so it is that direction * z1 and the reader divides
+    the M3/M4 direction back out.
     """
     d = design_from({"worm.hand": hand, "hobbing.hob_direction": direction})
     s = hobbing_settings(d, "radial")
     prog = hobbing_program(s, d)
     h = 1 if hand == "right" else -1
     hob = 1 if direction == "cw" else -1
-    assert s.table_sign == hob * h and s.table_turns_per_hob_turn == Fraction(h, 30)
+    c_direction = -h * hob
+    assert s.c_per_b == Fraction(-h, 30)
     fanuc = render(prog, "fanuc")
-    assert re.search(rf"^G81 T30 L{s.table_sign}( \(|$)", fanuc, re.M) and f"M{3 if hob > 0 else 4}" in fanuc
+    assert re.search(rf"^G81 T30 L{c_direction}( \(|$)", fanuc, re.M) and f"M{3 if hob > 0 else 4}" in fanuc
     # where L and the header's C/B differ in sign, the block says why
     assert ("L = table direction" in fanuc) == (hob < 0)
-    assert f'EGON(C,"FINE",B,{h},30)' in render(prog, "sinumerik")
+    assert f'EGON(C,"FINE",B,{-h},30)' in render(prog, "sinumerik")
     doc = json.loads(render(prog, "plcopen"))
     (gear,) = [st_ for st_ in doc["steps"] if st_.get("fb") == "MC_GearIn"]
-    assert (gear["RatioNumerator"], gear["RatioDenominator"]) == (h, 30)
+    assert (gear["RatioNumerator"], gear["RatioDenominator"]) == (-h, 30)
     for name in DIALECTS:
         back = read_program(render(prog, name), name)
         ons = [c for c in back if isinstance(c, pg.GearCouplingOn)]
         if ons:
-            assert ons[0].ratio == Fraction(h, 30), name
+            assert ons[0].ratio == Fraction(-h, 30), name
         else:  # LinuxCNC: the last coordinated block turns the table the planned way
             last = [c for c in back if isinstance(c, pg.Feed) and c.c is not None][-1]
-            assert math.copysign(1, last.b) == hob and math.copysign(1, last.c) == s.table_sign
+            assert math.copysign(1, last.b) == hob and math.copysign(1, last.c) == c_direction
 
 
 def test_fanuc_coupling_report_names_the_written_l():
     d = design_from({"hobbing.hob_direction": "ccw"})
     prog = hobbing_program_for(d, "radial")
     (on,) = [c for c in prog if isinstance(c, pg.GearCouplingOn)]
-    assert get_dialect("fanuc").coupling_report(on, -1)["words"] == "G81 T30 L-1"
-    assert "G81 T30 L-1 (L = table direction: the hob turns M4)\n" in render(prog, "fanuc")
+    # right hand, hob -B (M4): C = -B/30 turns +C, and L carries that absolute direction
+    assert get_dialect("fanuc").coupling_report(on, -1)["words"] == "G81 T30 L1"
+    assert "G81 T30 L1 (L = table direction: the hob turns M4)\n" in render(prog, "fanuc")
 
 
 THREE_START_LEFT = {"worm.threads": 3, "worm.hand": "left", "worm.base_diameter_mm": None,
@@ -352,14 +355,16 @@ THREE_START_LEFT = {"worm.threads": 3, "worm.hand": "left", "worm.base_diameter_
 
 @pytest.mark.parametrize("dialect", ["linuxcnc", "fanuc", "sinumerik"])
 @pytest.mark.parametrize("over", [{}, {"worm.hand": "left"}, REFERENCE_OVERRIDES["two-start-41"], THREE_START_LEFT,
-                                  {"lathe.y_axis_up": False, "worm.hand": "left"}, {"hob.backlash_mm": 0.2}],
-                         ids=["right", "left", "2-start", "3-start-left", "left-y-down", "backlash"])
+                                  {"machine.lathe_tool_post": "rear", "worm.hand": "left"}, {"hob.backlash_mm": 0.2}],
+                         ids=["right", "left", "2-start", "3-start-left", "left-rear-post", "backlash"])
 def test_written_lathe_program_puts_each_tip_on_its_flank_helix(dialect, over):
     """Follow every full-depth pass as the dialect writes it, in the worm's own frame.
 
     The tip of pass (cutter, thread) at spindle angle phi (M3: the worm turned by +phi about +Z)
-    sits at X = tip_x, at the physical height of its Y word, at Z = Z0 + sign(dZ)*lead*(phi -
-    start angle)/(2 pi).  Mapped into the worm frame it must trace the root edge (u = 0) of the
+    sits at (X, Y) = (tip_x, Y word) of the ISO frame, at Z = Z0 + sign(dZ)*lead*(phi - start
+    angle)/(2 pi).  The work frame at phi turns it by -phi; the model frame S2 is that work frame
+    turned half a turn about Z (its cutters at x < 0): the tip lands at Rz(pi - phi) (X, Y).
+    Mapped into the worm frame it must trace the root edge (u = 0) of the
     flank that cutter makes: that needs the feed direction -hand, the height sigma*hand*rb, and
     Z0 + p*theta - sigma*S0 (mod lead) equal for both cutters up to whole axial pitches, one
     value per thread.  Wrong Y sign, feed direction, +-S0 phase or start angle all break it.
@@ -368,7 +373,6 @@ def test_written_lathe_program_puts_each_tip_on_its_flank_helix(dialect, over):
     part = "hob" if "hob.backlash_mm" in over else "worm"
     g = getattr(d, part)
     s = lathe_settings(d, part)
-    y_up = d.job.lathe.y_axis_up
     back = read_program(render(lathe_program(s, d), dialect), dialect)
     offsets = {}
     tool = None
@@ -381,8 +385,9 @@ def test_written_lathe_program_puts_each_tip_on_its_flank_helix(dialect, over):
             flank = {1: "left", 2: "right"}[tool]       # T1 right-side cutter -> left flank
             sigma = wm.FLANK_SIGN[flank]
             assert math.copysign(1, cmd.z - z0) == -g.hand            # RH towards the chuck
-            height = y if y_up else -y
-            assert height == pytest.approx(wm.cutter_height(g, flank), abs=1e-3)
+            # Rz(pi) of the ISO tip (x, y) is (-x, -y): the tip's y in S2 is -Y
+            assert -y == pytest.approx(wm.cutter_height(g, flank), abs=1e-3)
+            height = -y
             if abs(x - g.rg) < 1e-3:                                   # a full-depth pass
                 # worm-frame check at a few spindle angles: the tip is on the flank's u = 0 edge
                 phi = math.radians(cmd.start_angle_deg) + np.array([0.0, 1.0, 2.5])

@@ -35,13 +35,15 @@ def test_stage_writes_every_dialect_and_summary(tmp_path, paper_design):
             assert e["sync_passes"] == shared[e["program"]].count(pg.SyncMove) == 302
             assert abs(e["lead_error_um_over_pass"]) < 0.5     # Fanuc's 4-decimal F: 0.26 um
         else:
-            assert e["sync_passes"] == 0 and e["coupling"]["ratio"] == "1/30"
+            assert e["sync_passes"] == 0 and e["coupling"]["ratio"] == "-1/30"
             assert e["final_centre_distance_mm"] == 160.0
     tang = {e["dialect"]: e["coupling"] for e in files if e["program"] == "hob-tangential"}
     sin = tang["sinumerik"]["differential"]
     # 31-bit words: the best rational approximation is exact to a double's precision
-    assert abs(sin["error_um_over_travel"]) < 1e-6 and sin["travel_mm"] == pytest.approx(133.6046, abs=1e-3)
-    assert tang["fanuc"]["differential"]["representation"].startswith("Q8.00000 P-90.0000")
+    assert abs(sin["error_um_over_travel"]) < 1e-6 and sin["travel_mm"] == pytest.approx(153.0488, abs=1e-3)
+    # the travel: the engagement chord 2 sqrt(127.92^2 - 112^2) = 123.6046, the approach 2 x 5 mm and the fly
+    # cutter's tooth, 19.4442 mm wide at the root, so that it starts and ends clear of the blank
+    assert tang["fanuc"]["differential"]["representation"].startswith("Q8.00000 P90.0000")
     assert tang["plcopen"]["ratio_exact"] is False          # GearRatio1 = 1/30 as a double
     assert abs(tang["plcopen"]["ratio_error_ppm"]) < 1e-9
     assert tang["linuxcnc"]["differential"]["max_block_error_um"] == pytest.approx(0.0005 / 57.29578 * 120e3, rel=1e-5)
@@ -72,7 +74,7 @@ def test_cli_lathe_and_hob(tmp_path, capsys):
     assert "table:hob 2:41 (exact)" in out
     back = read_program((tmp_path / "hob-tangential.sinumerik.mpf").read_text(), "sinumerik")
     (on,) = [c for c in back if isinstance(c, pg.GearCouplingOn)]
-    assert on.ratio == Fraction(2, 41) and on.leader2 == "Y"
+    assert on.ratio == Fraction(-2, 41) and on.leader2 == "Y"
 
 
 def test_cli_errors_name_dialect(tmp_path, capsys):

@@ -15,8 +15,7 @@ from wormcam import program as pg
 from wormcam.errors import MachineLimitError, PostprocessError
 from wormcam.hobbing import hobbing_settings
 from wormcam.lathe import lathe_settings
-from wormcam.programs import (hobbing_program, hobbing_program_for, lathe_program, lathe_program_for,
-                              machine_y, pass_start_z)
+from wormcam.programs import hobbing_program, hobbing_program_for, lathe_program, lathe_program_for, pass_start_z
 from wormcam.rational import approximate, best_rational
 
 
@@ -33,19 +32,23 @@ def test_lathe_program_structure(paper_design):
     tools = [c.number for c in p if isinstance(c, pg.ToolSelect)]
     assert tools == [1, 2]
     ys = [c.y for c in p if isinstance(c, pg.Rapid) and c.y is not None]
-    # right-hand worm: right-side cutter (T1) 10.55 mm above centre, left-side below; +Y up by default
-    assert ys == [machine_y(c.height) for c in s.cutters] == [10.55, -10.55]
+    # right-hand worm, ISO frame (+Y = Z x X): the right-side cutter (T1) at Y = -rb, which is 10.55 mm
+    # above centre at the default front tool post (+Y down); the left-side cutter at Y = +rb, below
+    assert ys == [c.machine_y for c in s.cutters] == [-10.55, 10.55]
+    assert [c.above_centre for c in s.cutters] == [10.55, -10.55]
     assert all(isinstance(c, pg.SpindleOn) and c.rpm == s.spindle_rpm and c.direction == 1
                for c in p if isinstance(c, pg.SpindleOn))
     assert isinstance(p.commands[-1], pg.ProgramEnd)
 
 
-def test_y_axis_down_mirrors_y_words():
-    d = design_from({"lathe.y_axis_up": False})
-    ys = [c.y for c in lathe_program_for(d) if isinstance(c, pg.Rapid) and c.y is not None]
-    assert ys == [-10.55, 10.55]
+def test_left_hand_and_tool_post_y_words():
+    ys = lambda d: [c.y for c in lathe_program_for(d) if isinstance(c, pg.Rapid) and c.y is not None]  # noqa: E731
+    assert ys(design_from({"machine.lathe_tool_post": "rear"})) == [-10.55, 10.55]
     left = design_from({"worm.hand": "left"})
-    assert [c.y for c in lathe_program_for(left) if isinstance(c, pg.Rapid) and c.y is not None] == [-10.55, 10.55]
+    assert ys(left) == [10.55, -10.55]
+    # a rear tool post changes where the cutters are physically, not the Y words
+    rear = lathe_settings(design_from({"machine.lathe_tool_post": "rear"}))
+    assert [c.above_centre for c in rear.cutters] == [-10.55, 10.55]
 
 
 def test_no_y_axis_writes_no_y_and_states_the_height():
@@ -90,7 +93,7 @@ def test_hobbing_program_ratio_exact_prime_teeth():
     for mode in ("radial", "tangential"):
         p = hobbing_program_for(d, mode)
         (on,) = [c for c in p if isinstance(c, pg.GearCouplingOn)]
-        assert on.ratio == Fraction(2, 41) and isinstance(on.ratio, Fraction)
+        assert on.ratio == Fraction(-2, 41) and isinstance(on.ratio, Fraction)   # fact 5: C = -(z1/z2) B, right hand
         if mode == "tangential":
             assert on.leader2 == "Y"
             assert abs(on.ratio2) == pytest.approx(360 / (math.pi * 4.0 * 41), rel=1e-15)
@@ -103,7 +106,8 @@ def test_hobbing_left_hand_reverses_table():
     left = hobbing_program_for(design_from(REFERENCE_OVERRIDES["paper-left"]))
     r = [c for c in right if isinstance(c, pg.GearCouplingOn)][0].ratio
     lf = [c for c in left if isinstance(c, pg.GearCouplingOn)][0].ratio
-    assert r == Fraction(1, 30) and lf == Fraction(-1, 30)
+    # ISO fact 5: C = -(hand z1/z2) B
+    assert r == Fraction(-1, 30) and lf == Fraction(1, 30)
 
 
 def test_hobbing_program_moves(paper_design):
@@ -257,10 +261,10 @@ def test_ccw_hob_reverses_hob_and_table_not_the_ratio():
     p = hobbing_program(s, d)
     (on,) = [c for c in p if isinstance(c, pg.GearCouplingOn)]
     (spin,) = [c for c in p if isinstance(c, pg.SpindleOn)]
-    assert spin.direction == -1 and on.ratio == Fraction(1, 30)
+    assert spin.direction == -1 and on.ratio == Fraction(-1, 30)
     feeds = [c for c in pg.lower_gear_coupling(p) if isinstance(c, pg.Feed)]
-    # the hob turns negatively and the table follows with the planned table sign
-    assert feeds[-1].b < 0 and math.copysign(1, feeds[-1].c) == s.table_sign == -1
+    # the hob turns -B and the right-hand set's table follows +C (ISO fact 5: C = -(z1/z2) B)
+    assert feeds[-1].b < 0 and feeds[-1].c > 0
 
 
 @pytest.mark.parametrize("hand", ["right", "left"])

@@ -20,7 +20,7 @@ from postprocessors import get_dialect
 from wormcam.errors import DesignError, MachineLimitError
 from wormcam.hobbing import hobbing_settings
 from wormcam.lathe import lathe_settings
-from wormcam.programs import hobbing_program, lathe_program, lathe_program_for, machine_y
+from wormcam.programs import hobbing_program, lathe_program, lathe_program_for
 
 #: rs274 prints 4 decimals (+-0.00005) and our words carry 4 decimals of the
 #: diameter (+-0.00005 / 2 on the horizontal distance): 0.1 um covers both
@@ -34,7 +34,7 @@ LATHE_CASES = {
     "two-start-41": REFERENCE_OVERRIDES["two-start-41"],
     "oversize-hob": REFERENCE_OVERRIDES["oversize-hob"],
     "no-y-axis": {"lathe.has_y_axis": False},
-    "y-axis-down": {"lathe.y_axis_up": False},
+    "rear-tool-post": {"machine.lathe_tool_post": "rear"},
     "radial-infeed-3-start": {**REFERENCE_OVERRIDES["two-start-41"], "worm.threads": 3, "lathe.infeed": "radial"},
 }
 HOB_CASES = {
@@ -111,7 +111,7 @@ def test_lathe_program_passes_rs274_and_matches_plan(tmp_path, case, part):
         for k in range(s.threads):
             lead, start, end = block[(k + 1) * n - 1]
             assert abs(start[0] - last.tip_x) <= PRINT_TOL_MM          # X printed = horizontal distance
-            y_expected = machine_y(cutter.height, design.job.lathe.y_axis_up) if s.has_y_axis else 0.0
+            y_expected = cutter.machine_y if s.has_y_axis else 0.0
             assert abs(start[1] - y_expected) <= PRINT_TOL_MM
             # thread k: the start Z differs from thread 0's by the planned shift, modulo whole leads
             z0 = block[n - 1][1][2]
@@ -132,8 +132,8 @@ def test_hobbing_program_passes_rs274_with_exact_ratio(tmp_path, case):
     moves = [(n, [float(a) for a in args[:6]]) for n, args in calls if n in ("STRAIGHT_FEED", "STRAIGHT_TRAVERSE")]
     feeds = [m for n, m in moves if n == "STRAIGHT_FEED"]
     assert len(feeds) > 10
-    ratio = s.table_turns_per_hob_turn                # exact, signed
-    diff = s.differential_deg_per_mm
+    ratio = s.c_per_b                                 # exact, signed, machine C per machine B
+    diff = s.c_deg_per_mm_y
     b0 = c0 = 0.0
     # the first feed starts from the last position before it
     before = [m for n, m in moves[:moves.index(("STRAIGHT_FEED", feeds[0]))]][-1]
@@ -149,9 +149,12 @@ def test_hobbing_program_passes_rs274_with_exact_ratio(tmp_path, case):
             expected = float(ratio) * (m[4] - b0) + diff * (m[1] - y0)
             assert abs((m[5] - c0) - expected) <= 0.0005 + 0.0001
     # the hob turns the planned way; the infeed ends exactly at the final centre distance
-    assert math.copysign(1, feeds[-1][4] - b0) == s.hob_sign
-    # ... and the table too: hob direction x hand (the differential is a few degrees against many turns)
-    assert math.copysign(1, feeds[-1][5] - c0) == s.table_sign == s.hob_sign * (1 if s.hand == "right" else -1)
+    hand = 1 if s.hand == "right" else -1
+    direction = 1 if design.job.hobbing.hob_direction == "cw" else -1
+    assert math.copysign(1, feeds[-1][4] - b0) == s.b_direction == direction
+    # ... and the table the other way for a right-hand set (ISO fact 5: C = -(hand z1/z2) B; the
+    # differential is a few degrees against many turns)
+    assert math.copysign(1, feeds[-1][5] - c0) == -hand * direction
     assert abs(feeds[-1][0] - s.centre_distance) <= PRINT_TOL_MM
     if mode == "tangential":
         assert abs(max(f[1] for f in feeds) - s.tangential_end) <= PRINT_TOL_MM

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from . import worm as wm
 from .errors import DesignError, bound_message
 from .job import BASE_DIAMETER_AGREEMENT_MM, JobSpec
+from .machine import MachineDefinition, machine_definition
 
 #: the wheel's pitch diameter must be m * z2 to this tolerance (a 90 deg set has no other choice)
 WHEEL_PITCH_TOLERANCE_MM = 1e-3
@@ -47,6 +48,8 @@ class SetDesign:
         Threaded length of the worm, mm.
     backlash : float
         delta S0, mm.
+    machine : MachineDefinition
+        The checked machine definition of the job's ``[machine]`` section.
     """
 
     job: JobSpec
@@ -56,6 +59,7 @@ class SetDesign:
     centre_distance: float
     thread_length: float
     backlash: float
+    machine: MachineDefinition | None = None
 
     @property
     def hob_is_worm(self) -> bool:
@@ -189,7 +193,7 @@ def build_design(job: JobSpec) -> SetDesign:
         length = math.ceil(engagement + worm.axial_pitch)
     _positive("worm.thread_length_mm", length)
     return SetDesign(job=job, worm=worm, hob=hob, wheel=wheel, centre_distance=a,
-                     thread_length=float(length), backlash=backlash)
+                     thread_length=float(length), backlash=backlash, machine=machine_definition(job))
 
 
 def oversize_hob(worm: wm.ThreadGeometry, r_pitch: float, backlash: float) -> wm.ThreadGeometry:

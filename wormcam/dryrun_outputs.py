@@ -46,6 +46,47 @@ def _program_text(out: Path, key: str, dialect: str) -> str | None:
     return hits[0].read_text() if hits else None
 
 
+def simulate_program(design: SetDesign, program, lines=None, label: str = "program",
+                     part: str = "worm") -> dict:
+    """Run one canonical program on the job's machine definition through the machine simulator.
+
+    The simulator (:mod:`sim.machine`) gets what a machine would: the
+    machine definition, the tool table as ground (:mod:`wormcam.tools`; for
+    a lathe without a Y axis with the setup sheet's packing heights), the
+    blank and the program.  It returns a run for :func:`dry_run` with the
+    machine checks and the simulator's move events (collisions, gouges,
+    a tool that is not clear) as violations.
+    """
+    from sim.dryrun import checks
+    from sim.machine import Stock, run_hobbing_program, run_lathe_program
+    from sim.machine.hobber import Blank
+
+    from .tools import hobbing_tool, lathe_tool_table
+
+    job = design.job
+    tally: dict = {}
+    violations = checks.check_program(program, job, lines, tally)
+    if program.kind == "lathe":
+        from .lathe import lathe_settings
+
+        geom = getattr(design, part)
+        length = design.thread_length if part == "worm" else design.thread_length + 2 * geom.axial_pitch
+        tools = lathe_tool_table(geom, lathe_settings(design, part) if not job.lathe.has_y_axis else None)
+        run = run_lathe_program(program, design.machine.lathe, tools, Stock(geom.r_add, -length / 2, length / 2),
+                                lines, part=part)
+        kind, motion = "lathe", run.motion
+    else:
+        blank = Blank(design.wheel.r_add, design.wheel.face_width)
+        # the tool follows from the infeed the program makes: the fly cutter travels, the hob plunges
+        run = run_hobbing_program(program, hobbing_tool(design, "radial"), blank, lines)
+        if run.motion.mode == "tangential":
+            run = run_hobbing_program(program, hobbing_tool(design, "tangential"), blank, lines)
+        kind, part, motion = "hobbing", "wheel", run.motion
+    tally["machine_simulator_moves"] = run.moves_checked
+    return {"kind": kind, "part": part, "label": label, "motion": motion,
+            "violations": violations + list(run.events), "tally": tally}
+
+
 def collect_runs(design: SetDesign, out: Path, report: dict,
                  sources: tuple[str, ...] = ("settings", "programs", "pushed")) -> list[dict]:
     """Every dry run the stage makes: kind ("lathe"/"hobbing"), part, label, motion, violations.
@@ -92,16 +133,7 @@ def collect_runs(design: SetDesign, out: Path, report: dict,
         label = f"program {key} {dialect}"
         tally = {}
         try:
-            if prog.kind == "lathe":
-                part = "hob" if key.endswith("hob") else "worm"
-                m = mo.worm_motion_from_program(prog, getattr(design, part), lines, part=part,
-                                                y_axis_up=getattr(job.lathe, "y_axis_up", True))
-                runs.append({"kind": "lathe", "part": part, "label": label, "motion": m,
-                             "violations": checks.check_program(prog, job, lines, tally), "tally": tally})
-            else:
-                m = mo.wheel_motion_from_program(prog, design.hob, lines)
-                runs.append({"kind": "hobbing", "part": "wheel", "label": label, "motion": m,
-                             "violations": checks.check_program(prog, job, lines, tally), "tally": tally})
+            runs.append(simulate_program(design, prog, lines, label, part="hob" if key.endswith("hob") else "worm"))
         except WormcamError as exc:
             errors.append(f"dry run {label}: {exc}")
     pushed = shared.get("pushed_settings") if "pushed" in sources else None

@@ -21,6 +21,16 @@ Frames and signs (the generation frame S_A of the model, eqs 10-28)
   rotation -t * hand * z1 / (z2 * p) = -2 t / (z2 * m_hob) rad, independent of
   the hand in this frame: ``differential_rad_per_mm``.
 
+On the machine (ISO 841, :mod:`wormcam.machine`) y_A is +X, z_A the swivelled
+head's +Y and the wheel axis w is -Z, so B = psi1 and C = -psi2:
+
+* C = -(hand * z1 / z2) * B: a right-hand hob turning +B drives the table -C,
+  whichever way the hob turns (``c_per_b``, exact);
+* the differential is +2 / (z2 * m_hob) rad of C per mm of +Y, for either
+  hand (``c_per_mm_y``);
+* the swivel A = gamma - 90 deg = hand * (lambda_hob - lambda_worm): for a
+  right-hand set with an oversize hob A < 0, the +Y end of the hob axis dips.
+
 Lengths mm, angles rad inside; the ``*_deg`` properties are for the edges.
 """
 
@@ -32,6 +42,8 @@ from fractions import Fraction
 
 from .design import SetDesign
 from .errors import MachineLimitError, bound_message
+from .mapping import hobbing_signs
+from .tools import hobbing_tool
 
 #: direction words of the job file -> sign of the hob's rotation about +z_A
 HOB_DIRECTION_SIGN = {"cw": 1, "ccw": -1}
@@ -84,6 +96,32 @@ class HobbingSettings:
     hob_tip_radius: float
     cross_angle_limits: tuple[float, float]
     centre_distance_limits: tuple[float, float]
+
+    @property
+    def machine_signs(self) -> dict:
+        """+-1 of B per psi1, C per psi2 and Y per t (:func:`wormcam.machine.hobbing_signs`)."""
+        return hobbing_signs(self.cross_angle)
+
+    @property
+    def b_direction(self) -> int:
+        """Direction of the hob spindle on the machine's B axis (+1: +B)."""
+        return self.machine_signs["b_per_psi1"] * self.hob_sign
+
+    @property
+    def c_per_b(self) -> Fraction:
+        """Signed, exact: degrees of machine C per degree of machine B (ISO 841 fact 5: -hand*z1/z2)."""
+        sg = self.machine_signs
+        return sg["c_per_psi2"] * sg["b_per_psi1"] * self.table_turns_per_hob_turn
+
+    @property
+    def c_per_mm_y(self) -> float:
+        """Differential on the machine: rad of C per mm of +Y (fact 6: +2/(z2*m_hob))."""
+        sg = self.machine_signs
+        return sg["c_per_psi2"] * sg["y_per_t"] * self.differential_rad_per_mm
+
+    @property
+    def c_deg_per_mm_y(self) -> float:
+        return math.degrees(self.c_per_mm_y)
 
     @property
     def cross_angle_deg(self) -> float:
@@ -153,9 +191,10 @@ def hobbing_settings(design: SetDesign, mode: str | None = None) -> HobbingSetti
     # whole rpm, rounded down: every dialect can write it (Fanuc S is an integer) and it stays under the caps
     hob_rpm = float(math.floor(hob_rpm))
     table_rpm = hob_rpm * hob.threads / wheel.teeth
-    # the hob engages the wheel over the chord of its tip circle through the wheel's tip cylinder
+    # the hob engages the wheel over the chord of its tip circle through the wheel's tip cylinder; the
+    # fly cutter starts and ends that chord plus the approach plus its own half width away
     engagement = 2 * math.sqrt(max(wheel.r_add**2 - (a_final - hob.r_add) ** 2, 0.0))
-    half_travel = engagement / 2 + hb.approach_mm
+    half_travel = engagement / 2 + hb.approach_mm + hobbing_tool(design, "tangential").length / 2
     if mode == "tangential" and 2 * half_travel > hb.tangential_travel_mm:
         raise MachineLimitError(bound_message(
             "tangential_travel_mm", hb.tangential_travel_mm,
@@ -194,6 +233,10 @@ def hobbing_summary(s: HobbingSettings) -> dict:
         "ratio": {"hob_revs": s.ratio.numerator, "table_revs": s.ratio.denominator},
         "hob_direction_sign": s.hob_sign,
         "table_direction_sign": s.table_sign,
+        "machine_c_per_b": {"numerator": s.c_per_b.numerator, "denominator": s.c_per_b.denominator},
+        "machine_b_direction": "+B" if s.b_direction > 0 else "-B",
+        "machine_c_deg_per_mm_y": s.c_deg_per_mm_y,
+        "machine_swivel_a_deg": s.swivel_from_90_deg,
         "hob_rpm": s.hob_rpm,
         "table_rpm": s.table_rpm,
         "radial_feed_mm_per_table_rev": s.radial_feed_mm_per_table_rev,

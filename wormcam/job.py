@@ -80,9 +80,6 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         Key("x_travel_mm", _NUM, 200.0, "mm", "X travel available (diameter words up to this)"),
         Key("z_travel_mm", _NUM, 600.0, "mm", "Z travel available, centred on the worm's mid-length"),
         Key("has_y_axis", (bool,), True, "", "true: the cutter height +-rb is a programmed Y; false: set it physically"),
-        Key("y_axis_up", (bool,), True, "", "true: +Y points up at the (front) tool, so the Y word is the cutter's "
-            "height above centre; false: Y word = -height (right-handed axes, +X towards the tool: +Y down on a "
-            "front-tool lathe)"),
         Key("infeed", (str,), "flank", "", "radial: X only; flank: along the cutter's straight edge", ("radial", "flank")),
         Key("first_depth_mm", _NUM, 1.0, "mm", "radial depth of the first pass (constant chip area from there)"),
         Key("min_depth_mm", _NUM, 0.1, "mm", "smallest radial depth of a pass before the spring passes"),
@@ -108,6 +105,23 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         Key("hob_direction", (str,), "cw", "", "hob spindle direction seen from the hob's drive end", ("cw", "ccw")),
         Key("ratio_word_limit", (int,), 2**31 - 1, "", "largest integer the controller takes in a ratio numerator/denominator"),
         Key("mode", (str,), "radial", "", "infeed of the main job's hobbing program", ("radial", "tangential")),
+    ),
+    "machine": (
+        Key("name", (str,), "ISO 841 lathe and hobbing machine", "", "name of the machine definition, shown in the reports"),
+        Key("lathe_tool_post", (str,), "front", "", "where the lathe's tool post sits: front (operator's side, +Y "
+            "points down) or rear (slant bed, +Y up); decides only whether a cutter is above or below centre",
+            ("front", "rear")),
+        Key("lathe_z_direction", (str,), "right", "", "shop direction of the lathe's +Z (away from the chuck), "
+            "seen from the front", ("right", "left")),
+        Key("lathe_y_direction", (str,), "auto", "", "shop direction of the lathe's +Y; auto: Z x X (right-handed); "
+            "a stated direction must agree", ("auto", "up", "down")),
+        Key("lathe_spindle_index", (bool,), True, "", "the spindle has an index pulse (multi-start threads need it)"),
+        Key("hobbing_x_direction", (str,), "rear", "", "shop direction of the hobbing machine's +X, from the table "
+            "axis towards the hob", ("right", "left", "rear", "front")),
+        Key("hobbing_z_direction", (str,), "up", "", "shop direction of +Z, the table axis away from the table",
+            ("up", "down")),
+        Key("hobbing_y_direction", (str,), "auto", "", "shop direction of +Y (the hob axis at A = 0); auto: Z x X "
+            "(right-handed); a stated direction must agree", ("auto", "right", "left", "rear", "front")),
     ),
     "controller": (
         Key("machine_id", (int,), 0, "", "identity the controller must report (header.machine_id); 0: the register map's [machine] id; a push to another machine is refused unless forced"),
@@ -171,7 +185,6 @@ class LatheSpec:
     spring_passes: int
     clearance_mm: float
     min_run_in_mm: float
-    y_axis_up: bool = True
 
 
 @dataclass(frozen=True)
@@ -192,6 +205,18 @@ class HobbingSpec:
     hob_direction: str
     ratio_word_limit: int
     mode: str
+
+
+@dataclass(frozen=True)
+class MachineSpec:
+    name: str
+    lathe_tool_post: str
+    lathe_z_direction: str
+    lathe_y_direction: str
+    lathe_spindle_index: bool
+    hobbing_x_direction: str
+    hobbing_z_direction: str
+    hobbing_y_direction: str
 
 
 @dataclass(frozen=True)
@@ -221,11 +246,18 @@ class JobSpec:
     hob: HobSpec
     lathe: LatheSpec
     hobbing: HobbingSpec
+    machine: MachineSpec
     controller: ControllerSpec
 
 
 _SECTIONS = {"worm": WormSpec, "wheel": WheelSpec, "hob": HobSpec, "lathe": LatheSpec, "hobbing": HobbingSpec,
-             "controller": ControllerSpec}
+             "machine": MachineSpec, "controller": ControllerSpec}
+
+#: keys that were removed, with what replaces them: a job that still has one gets told why
+REMOVED_KEYS = {
+    ("lathe", "y_axis_up"): "removed: the Y word follows from the right-handed ISO frame (+Y = Z x X); "
+                            "set machine.lathe_tool_post = \"front\" or \"rear\" to say where the tool sits",
+}
 
 
 def _resolve_section(source: str, section: str, table: dict) -> dict:
@@ -233,6 +265,8 @@ def _resolve_section(source: str, section: str, table: dict) -> dict:
     if not isinstance(table, dict):
         raise ConfigError(f"{source}: [{section}] must be a table, got {type(table).__name__}")
     for name in table:
+        if (section, name) in REMOVED_KEYS:
+            raise ConfigError(f"{source}: [{section}] {name}: {REMOVED_KEYS[section, name]}")
         if name not in keys:
             raise ConfigError(
                 f"{source}: [{section}] unknown key '{name}' (valid keys: {', '.join(keys)})")

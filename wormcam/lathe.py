@@ -8,13 +8,18 @@ Machine convention (used by every later stage)
   headstock).  A point that stays on a flank of the turning work then moves by
   -p per radian of spindle rotation: a right-hand thread is cut feeding
   towards the chuck (-Z), a left-hand one away from it (+Z).
-* The cutters work at the front of the part (the model's x < 0 side).  The
-  "X" of a cutter is the horizontal distance of its tip from the vertical
-  plane through the spindle axis; with the tip at height +-rb the tip's
-  radius is sqrt(X^2 + rb^2), so X is **not** the radius.
-* A cutter's height is y = sigma*hand*rb (sigma = +1 for the left flank): for a
-  right-hand worm the right-side cutter (left flank) sits rb above centre, the
-  left-side cutter (right flank) rb below; a left-hand worm swaps them.
+* The frame is ISO 841 (:mod:`wormcam.machine`): +X from the spindle axis
+  towards the tool tip, +Y = Z x X.  The model's cutters sit at x < 0 in the
+  worm frame S2; the machine's at +X, which is S2 turned half a turn about
+  the axis (x -> -X, y -> -Y).  The "X" of a cutter is the distance of its
+  tip from the plane Y = 0 through the spindle axis; with the tip at Y = +-rb
+  the tip's radius is sqrt(X^2 + rb^2), so X is **not** the radius.
+* A cutter's edge plane lies at model y = sigma*hand*rb (sigma = +1 for the
+  left flank), so at machine Y = -sigma*hand*rb: for a right-hand worm the
+  right-side cutter (left flank, the +Z wall of a space) sits at Y = -rb, the
+  left-side cutter (right flank, the -Z wall) at Y = +rb; a left-hand worm
+  swaps them.  Whether Y = -rb is above the centre line (front tool post, +Y
+  down) or below it (rear tool post, +Y up) is the machine definition's.
 
 Everything here is frozen data; the postprocessors turn it into programs.
 """
@@ -29,6 +34,8 @@ import numpy as np
 from . import worm as wm
 from .design import SetDesign
 from .errors import MachineLimitError, bound_message
+from .machine import machine_definition
+from .mapping import lathe_y_of_model
 
 #: the run-in is this many times the distance the Z axis needs to reach the
 #: synchronised speed at the configured acceleration: the controller's own
@@ -82,8 +89,13 @@ class CutterSetting:
         plane, rad (alpha, the base lead angle).  The edge rises towards +Z
         (``edge_towards`` = +1) for the right-side cutter and towards -Z for the
         left-side one.
-    height : float
-        Height of the cutter's plane above the spindle centre line, mm (+-rb).
+    model_y : float
+        y of the cutter's edge plane in the worm frame S2, mm (sigma*hand*rb).
+    machine_y : float
+        Y of the edge plane in the ISO lathe frame (the Y word), mm (-model_y).
+    above_centre : float
+        Physical height of the edge plane above the spindle centre line, mm
+        (negative: below); from the tool post of the machine definition.
     tip_x : float
         Horizontal distance of the tip from the centre plane at full depth, mm (rg).
     tip_radius : float
@@ -98,7 +110,9 @@ class CutterSetting:
     flank: str
     edge_angle: float
     edge_towards: int
-    height: float
+    model_y: float
+    machine_y: float
+    above_centre: float
     tip_x: float
     tip_radius: float
     tip_z: float
@@ -142,6 +156,7 @@ class LatheSettings:
     z_feed_limit_mm_per_min: float
     x_travel: float
     z_travel: float
+    tool_post: str = "front"
 
     @property
     def feed_direction(self) -> int:
@@ -219,6 +234,11 @@ def lathe_settings(design: SetDesign, part: str = "worm") -> LatheSettings:
     geom: wm.ThreadGeometry = getattr(design, part)
     job = design.job
     lt = job.lathe
+    machine = (design.machine or machine_definition(job)).lathe
+    if lt.clearance_mm <= 0:
+        raise MachineLimitError(bound_message("lathe.clearance_mm", lt.clearance_mm,
+                                              "must be > 0: a retract at or inside the blank's tip diameter "
+                                              "drags the tool through the thread"))
     blank = geom.r_add
     full_depth = geom.r_add - geom.r_ded
     depths = infeed_depths(full_depth, lt.first_depth_mm, lt.min_depth_mm, lt.max_depth_mm)
@@ -248,9 +268,12 @@ def lathe_settings(design: SetDesign, part: str = "worm") -> LatheSettings:
         last = passes[-1]
         passes += [ThreadPass(last.number + k + 1, last.depth, 0.0, last.tip_radius, last.tip_x, 0.0, True)
                    for k in range(lt.spring_passes)]
+        model_y = wm.cutter_height(geom, flank)
+        machine_y = lathe_y_of_model(model_y)
         cutters.append(CutterSetting(
             name=wm.CUTTER_OF_FLANK[flank], flank=flank, edge_angle=geom.alpha, edge_towards=sigma,
-            height=wm.cutter_height(geom, flank), tip_x=geom.rg, tip_radius=geom.r_ded,
+            model_y=model_y, machine_y=machine_y, above_centre=machine.height_above_centre(machine_y),
+            tip_x=geom.rg, tip_radius=geom.r_ded,
             tip_z=sigma * geom.s0, passes=tuple(passes)))
     k = np.arange(geom.threads)
     return LatheSettings(
@@ -261,7 +284,8 @@ def lathe_settings(design: SetDesign, part: str = "worm") -> LatheSettings:
         start_angles=tuple(float(a) for a in 2 * math.pi * k / geom.threads),
         start_z_shifts=tuple(float(s) for s in geom.p * 2 * math.pi * k / geom.threads),
         infeed=lt.infeed, has_y_axis=lt.has_y_axis, cutters=tuple(cutters),
-        z_feed_limit_mm_per_min=lt.z_feed_limit_mm_per_min, x_travel=lt.x_travel_mm, z_travel=lt.z_travel_mm)
+        z_feed_limit_mm_per_min=lt.z_feed_limit_mm_per_min, x_travel=lt.x_travel_mm, z_travel=lt.z_travel_mm,
+        tool_post=machine.tool_post)
 
 
 def lathe_summary(s: LatheSettings) -> dict:
@@ -288,13 +312,15 @@ def lathe_summary(s: LatheSettings) -> dict:
         "start_z_shifts_mm": list(s.start_z_shifts),
         "infeed": s.infeed,
         "has_y_axis": s.has_y_axis,
+        "tool_post": s.tool_post,
         "passes_per_cutter": len(s.cutters[0].passes),
         "cutters": [{
             "name": c.name,
             "flank": c.flank,
             "edge_angle_deg": math.degrees(c.edge_angle),
             "edge_rises_towards": "+Z" if c.edge_towards > 0 else "-Z",
-            "height_mm": c.height,
+            "y_mm": c.machine_y,
+            "above_centre_mm": c.above_centre,
             "tip_x_mm": c.tip_x,
             "tip_diameter_mm": 2 * c.tip_radius,
             "tip_z_mm": c.tip_z,
@@ -313,6 +339,8 @@ def setup_sheet(s: LatheSettings) -> str:
         f"wormcam setup sheet: {s.part} of '{s.design_name}'",
         "=" * 60,
         "Units: mm, degrees, rpm.  Z = 0 at the middle of the threaded length, +Z away from the chuck.",
+        f"Axes: ISO 841, +X from the spindle axis towards the tool, +Y = Z x X: with the {s.tool_post} tool post",
+        f"      +Y points {'down' if s.tool_post == 'front' else 'up'}.",
         f"Thread: {s.threads} start(s), {s.hand}-hand, lead {s.lead:.4f} mm per spindle revolution,",
         f"        axial pitch {s.axial_pitch:.4f} mm, blank diameter {2 * s.blank_radius:.4f} mm,",
         f"        full radial depth {s.full_depth:.4f} mm.",
@@ -324,18 +352,20 @@ def setup_sheet(s: LatheSettings) -> str:
         "",
     ]
     for c in s.cutters:
-        above = "ABOVE" if c.height > 0 else "BELOW"
+        above = "ABOVE" if c.above_centre > 0 else "BELOW"
         lines += [
             f"{c.name} cutter -> {c.flank} flank",
             "-" * 40,
             f"  Straight edge: inclined {math.degrees(c.edge_angle):.4f} deg from the radial direction,",
             f"    rising towards {'+Z' if c.edge_towards > 0 else '-Z'}; set it with a sine bar or protractor in",
             "    the cutter's own horizontal plane (the edge lies in that plane, the rake face is flat).",
-            f"  Height: the edge's plane lies {abs(c.height):.4f} mm {above} the spindle centre line.",
+            f"  Height: the edge's plane lies {abs(c.above_centre):.4f} mm {above} the spindle centre line "
+            f"({s.tool_post} tool post; machine Y{c.machine_y:+.4f}).",
             f"  Tip at full depth: {c.tip_x:.4f} mm from the vertical centre plane "
             f"(X word {2 * c.tip_x:.4f} as a diameter), radius {c.tip_radius:.4f} mm.",
             f"  Tip axial position at spindle angle 0: Z{c.tip_z:+.4f} from the space centre.",
-            "  With a Y axis: program Y at the height above; touch the tool off on centre height,",
+            f"  With a Y axis: the program's Y{c.machine_y:+.4f} puts it there (+Y = Z x X, ISO 841);",
+            "    touch the tool off on centre height,",
             "    then the X words are twice the horizontal distance, not the diameter.",
             "  Without a Y axis: pack or shim the tool so its edge plane sits at the height above",
             "    (check with a height gauge against the centre line); touch off X on a ground",

@@ -17,21 +17,18 @@ a dialect without a start-angle word lowers that to the equivalent start-Z
 shift (:func:`wormcam.program.lower_start_angles`), which equals
 settings.start_z_shifts[k].
 
-Y word = cutter.height (the height of the edge plane above the centre line)
-with ``lathe.y_axis_up = true`` (the default, as the setup sheet says), or
--cutter.height with ``y_axis_up = false``.  The latter is the right-handed
-frame with +X from the spindle axis towards the tool tip (Y = Z x X): its +Y
-points *down* at a front tool.  (A rear tool must sit at the mirrored
-height -- it is the front one turned 180 deg about Z, which keeps the
-helicoid -- so a rear-tool lathe with +Y up also needs ``y_axis_up = false``.)
-Without a Y axis no Y word is written and a comment states the physical
-height to set.
+Y word = cutter.machine_y, the edge plane's Y in the ISO 841 frame (+X
+towards the tool, +Y = Z x X; :mod:`wormcam.machine`): the same word for a
+front and a rear tool post, since both frames are right-handed with +X at
+the tool.  Only the physical description (above or below the centre line)
+depends on the tool post.  Without a Y axis no Y word is written and a
+comment states the physical height to set.
 
 Hobbing program
 ---------------
 Swivel the head (A = cross angle - 90 deg), start the hob, couple the table
-(C = table_turns_per_hob_turn * B, exact, signed; plus the differential on Y in
-tangential mode), radial infeed from the start to the final centre distance
+(C = c_per_b * B, exact, signed: -hand*z1/z2 on an ISO machine; plus the
+differential c_per_mm_y on Y in tangential mode), radial infeed from the start to the final centre distance
 at the radial feed per table revolution (or tangential travel along Y), dwell
 for generation, retract, uncouple, stop.
 """
@@ -46,17 +43,7 @@ from .design import SetDesign
 from .errors import MachineLimitError, bound_message
 from .hobbing import HobbingSettings
 from .lathe import LatheSettings
-
-#: tool numbers of the cutters, by name
-TOOL_NUMBERS = {"right-side": 1, "left-side": 2}
-
-
-def machine_y(height: float, y_axis_up: bool = True) -> float:
-    """Machine Y of a cutter whose edge plane is ``height`` above the centre line, mm.
-
-    ``y_axis_up`` is ``lathe.y_axis_up``: whether +Y points up at the (front) tool.
-    """
-    return height if y_axis_up else -height
+from .tools import TOOL_NUMBERS
 
 
 def pass_start_z(s: LatheSettings, cutter, p) -> float:
@@ -97,9 +84,8 @@ def lathe_program(settings: LatheSettings, design: SetDesign | None = None) -> p
     settings : LatheSettings
         From :func:`wormcam.lathe.lathe_settings`.
     design : SetDesign, optional
-        Only for two machine settings the lathe settings do not carry: the
-        tool's depth limit (``lathe.max_depth_mm``) and ``lathe.y_axis_up``
-        (default true without it).
+        Only for the tool's depth limit (``lathe.max_depth_mm``), which the
+        lathe settings do not carry.
 
     Raises
     ------
@@ -118,30 +104,28 @@ def lathe_program(settings: LatheSettings, design: SetDesign | None = None) -> p
                    f"{s.z_feed_mm_per_min:.1f} mm/min (limit {s.z_feed_limit_mm_per_min:g}); run-in {s.run_in:.3f} mm"),
         pg.Comment(f"infeed {s.infeed}, {len(s.cutters[0].passes)} passes per cutter and thread"),
         *[pg.Comment(f"cutter T{TOOL_NUMBERS[c.name]} {c.name} -> {c.flank} flank, edge "
-                     f"{math.degrees(c.edge_angle):.4f} deg, height {c.height:+.4f} mm, tip X {c.tip_x:.4f} mm "
+                     f"{math.degrees(c.edge_angle):.4f} deg, Y {c.machine_y:+.4f} mm, tip X {c.tip_x:.4f} mm "
                      "at full depth") for c in s.cutters],
         pg.Comment("X word = horizontal distance of the tip from the centre plane, not the radius "
                    "(see the dialect's X convention)"),
     ]
     half = s.z_travel / 2
-    y_up = design.job.lathe.y_axis_up if design is not None else True
-    if s.has_y_axis:
-        cmds.append(pg.Comment(f"Y word = {'+' if y_up else '-'}height of the cutter's edge plane above centre "
-                               f"(lathe.y_axis_up = {str(y_up).lower()})"))
+    cmds.append(pg.Comment(f"axes ISO 841: +X towards the tool, +Y = Z x X ({s.tool_post} tool post: +Y "
+                           f"{'down' if s.tool_post == 'front' else 'up'})"))
     for cutter in s.cutters:
         tool = TOOL_NUMBERS[cutter.name]
-        where = "ABOVE" if cutter.height > 0 else "BELOW"
+        where = "ABOVE" if cutter.above_centre > 0 else "BELOW"
         cmds += [
             pg.Comment(f"cutter {cutter.name} (T{tool}) cuts the {cutter.flank} flank: edge "
-                       f"{math.degrees(cutter.edge_angle):.4f} deg, plane {abs(cutter.height):.4f} mm {where} centre"),
+                       f"{math.degrees(cutter.edge_angle):.4f} deg, plane {abs(cutter.above_centre):.4f} mm {where} centre"),
             pg.ToolSelect(tool, f"{cutter.name} cutter"),
             pg.SpindleOn(1, s.spindle_rpm, "main"),
             pg.Rapid(x=s.retract_radius),
         ]
         if s.has_y_axis:
-            cmds.append(pg.Rapid(y=machine_y(cutter.height, y_up)))
+            cmds.append(pg.Rapid(y=cutter.machine_y))
         else:
-            cmds.append(pg.Comment(f"no Y axis: the edge plane must be set physically {abs(cutter.height):.4f} mm "
+            cmds.append(pg.Comment(f"no Y axis: the edge plane must be set physically {abs(cutter.above_centre):.4f} mm "
                                    f"{where} the spindle centre line"))
         for k in range(s.threads):
             angle = 360.0 * k / s.threads
@@ -201,8 +185,8 @@ def hobbing_program(settings: HobbingSettings, design: SetDesign | None = None) 
             raise MachineLimitError(bound_message(
                 name, a, f"outside the radial travel [{s.centre_distance_limits[0]:g}, "
                          f"{s.centre_distance_limits[1]:g}] mm"))
-    ratio = Fraction(s.table_turns_per_hob_turn)
-    diff_deg = math.degrees(s.differential_rad_per_mm)
+    ratio = Fraction(s.c_per_b)
+    diff_deg = s.c_deg_per_mm_y
     cmds: list = [
         pg.Comment(f"wormcam hobbing program: wheel of design '{s.design_name}', {s.mode} infeed"),
         pg.Comment("units: mm, mm/min, deg, rpm, s; X = centre distance, Y = hob along its axis, "
@@ -222,7 +206,7 @@ def hobbing_program(settings: HobbingSettings, design: SetDesign | None = None) 
     if s.mode == "radial":
         cmds += [
             pg.Rapid(y=0.0),
-            pg.SpindleOn(s.hob_sign, s.hob_rpm, "hob"),
+            pg.SpindleOn(s.b_direction, s.hob_rpm, "hob"),
             pg.GearCouplingOn("C", "B", ratio),
             pg.Comment(f"radial infeed {s.radial_feed_mm_per_table_rev:g} mm per table revolution"),
             pg.Feed(x=s.centre_distance, feed_mm_per_min=s.infeed_mm_per_min),
@@ -234,7 +218,7 @@ def hobbing_program(settings: HobbingSettings, design: SetDesign | None = None) 
         cmds += [
             pg.Rapid(y=s.tangential_start),
             pg.Rapid(x=s.centre_distance),
-            pg.SpindleOn(s.hob_sign, s.hob_rpm, "hob"),
+            pg.SpindleOn(s.b_direction, s.hob_rpm, "hob"),
             pg.GearCouplingOn("C", "B", ratio, "Y", diff_deg),
             pg.Comment(f"tangential feed {s.tangential_feed_mm_per_table_rev:g} mm per table revolution"),
             pg.Feed(y=s.tangential_end, feed_mm_per_min=s.tangential_feed_mm_per_table_rev * s.table_rpm),

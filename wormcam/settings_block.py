@@ -27,6 +27,7 @@ import numpy as np
 from .errors import MachineLimitError, bound_message
 from .hobbing import HobbingSettings
 from .lathe import CutterSetting, LatheSettings, ThreadPass
+from .mapping import hobbing_signs, lathe_model_y
 from .registers import RegisterMap, block_crc, from_raw, load_map, to_raw
 
 #: block group of each lathe cutter (its name in LatheSettings)
@@ -73,7 +74,8 @@ def rational_approximation(x: float, max_denominator: int = INT32_MAX,
 
 
 def _differential_turns_per_mm(h: HobbingSettings) -> float:
-    return h.differential_rad_per_mm / (2 * math.pi)
+    """The machine's differential: C turns per mm of +Y (ISO 841 frame)."""
+    return h.c_per_mm_y / (2 * math.pi)
 
 
 def block_values(lathe: LatheSettings, hobbing: HobbingSettings,
@@ -122,7 +124,7 @@ def block_values(lathe: LatheSettings, hobbing: HobbingSettings,
             f"{g}.starts": lathe.threads,
             f"{g}.passes": len(c.passes),
             f"{g}.spring_passes": sum(p.spring for p in c.passes),
-            f"{g}.height_mm": c.height,
+            f"{g}.height_mm": c.machine_y,
             f"{g}.tip_x_mm": c.tip_x,
             f"{g}.tip_radius_mm": c.tip_radius,
             f"{g}.tip_z_mm": c.tip_z,
@@ -143,8 +145,8 @@ def block_values(lathe: LatheSettings, hobbing: HobbingSettings,
         "hobbing.hand": h.hand,
         "hobbing.hob_threads": h.hob_threads,
         "hobbing.wheel_teeth": h.wheel_teeth,
-        "hobbing.hob_sign": h.hob_sign,
-        "hobbing.table_sign": h.table_sign,
+        "hobbing.hob_sign": h.b_direction,
+        "hobbing.table_sign": h.b_direction * (1 if h.c_per_b > 0 else -1),
         "hobbing.cross_angle_deg": math.degrees(h.cross_angle),
         "hobbing.centre_distance_mm": h.centre_distance,
         "hobbing.centre_distance_start_mm": h.centre_distance_start,
@@ -152,7 +154,7 @@ def block_values(lathe: LatheSettings, hobbing: HobbingSettings,
         "hobbing.ratio_denominator": ratio.denominator,
         "hobbing.differential_numerator": diff.numerator,
         "hobbing.differential_denominator": diff.denominator,
-        "hobbing.differential_deg_per_mm": math.degrees(h.differential_rad_per_mm),
+        "hobbing.differential_deg_per_mm": h.c_deg_per_mm_y,
         "hobbing.radial_feed_mm_per_table_rev": h.radial_feed_mm_per_table_rev,
         "hobbing.tangential_feed_mm_per_table_rev": h.tangential_feed_mm_per_table_rev,
         "hobbing.hob_rpm": h.hob_rpm,
@@ -288,7 +290,8 @@ def settings_from_values(values: Mapping[str, Any], design_name: str = "") -> Pu
         sigma = int(v[f"{g}.edge_towards"])
         cutters.append(CutterSetting(
             name=name, flank=v[f"{g}.flank"], edge_angle=edge, edge_towards=sigma,
-            height=v[f"{g}.height_mm"], tip_x=v[f"{g}.tip_x_mm"], tip_radius=v[f"{g}.tip_radius_mm"],
+            model_y=lathe_model_y(v[f"{g}.height_mm"]), machine_y=v[f"{g}.height_mm"],
+            above_centre=float("nan"), tip_x=v[f"{g}.tip_x_mm"], tip_radius=v[f"{g}.tip_radius_mm"],
             tip_z=v[f"{g}.tip_z_mm"],
             passes=_passes(depths, int(v[f"{g}.spring_passes"]), v["lathe.blank_radius_mm"],
                            v[f"{g}.height_mm"], v[f"{g}.tip_x_mm"], edge, sigma, v["lathe.infeed"])))
@@ -310,19 +313,22 @@ def settings_from_values(values: Mapping[str, Any], design_name: str = "") -> Pu
         z_feed_limit_mm_per_min=v["lathe.z_feed_limit_mm_per_min"], x_travel=v["lathe.x_travel_mm"],
         z_travel=v["lathe.z_travel_mm"])
     turns = Fraction(int(v["hobbing.differential_numerator"]), int(v["hobbing.differential_denominator"]))
+    # the block is in the machine's frame (C, B, Y); the settings in the generation frame S_A
+    signs = hobbing_signs(math.radians(v["hobbing.cross_angle_deg"]))
+    b_dir, c_dir = int(v["hobbing.hob_sign"]), int(v["hobbing.table_sign"])
     hobbing = HobbingSettings(
         mode=v["hobbing.mode"], design_name=design_name, hand=v["hobbing.hand"],
         hob_threads=int(v["hobbing.hob_threads"]), wheel_teeth=int(v["hobbing.wheel_teeth"]),
         cross_angle=math.radians(v["hobbing.cross_angle_deg"]), centre_distance=v["hobbing.centre_distance_mm"],
         centre_distance_start=v["hobbing.centre_distance_start_mm"],
         ratio=Fraction(int(v["hobbing.ratio_numerator"]), int(v["hobbing.ratio_denominator"])),
-        hob_sign=int(v["hobbing.hob_sign"]), table_sign=int(v["hobbing.table_sign"]),
+        hob_sign=b_dir * signs["b_per_psi1"], table_sign=c_dir * signs["c_per_psi2"],
         hob_rpm=v["hobbing.hob_rpm"], table_rpm=v["hobbing.table_rpm"],
         radial_feed_mm_per_table_rev=v["hobbing.radial_feed_mm_per_table_rev"],
         tangential_feed_mm_per_table_rev=v["hobbing.tangential_feed_mm_per_table_rev"],
         dwell_table_revs=v["hobbing.dwell_table_revs"],
         # the rational is the more exact of the two encodings (see differential_errors)
-        differential_rad_per_mm=float(turns) * 2 * math.pi,
+        differential_rad_per_mm=float(turns) * 2 * math.pi * signs["c_per_psi2"] * signs["y_per_t"],
         tangential_start=v["hobbing.tangential_start_mm"], tangential_end=v["hobbing.tangential_end_mm"],
         hob_axial_module=v["hobbing.hob_axial_module_mm"], hob_tip_radius=v["hobbing.hob_tip_radius_mm"],
         cross_angle_limits=(math.radians(v["hobbing.cross_angle_min_deg"]),

@@ -7,8 +7,10 @@ consume only those.  Adapters exist from
 
 * :class:`wormcam.lathe.LatheSettings` / :class:`wormcam.hobbing.HobbingSettings`
   (the plan), :func:`worm_motion_from_settings`, :func:`wheel_motion_from_settings`;
-* a canonical program (``wormcam.program``), :func:`worm_motion_from_program`,
-  :func:`wheel_motion_from_program`, when that module is installed;
+* a canonical program: not here.  A program is run by the machine simulator
+  (:mod:`sim.machine`), which turns its axis words into tool poses through
+  the machine definition's kinematic chain, never through the writers'
+  model-to-machine mapping, and hands the cut to the same kernels;
 * the settings the controller holds after a push, :func:`worm_motion_from_pushed`,
   :func:`wheel_motion_from_pushed` (a mapping of register names to values).
 
@@ -39,11 +41,7 @@ from fractions import Fraction
 import numpy as np
 
 from wormcam import worm as wm
-
-#: the tool's back ends this fraction of the root space width past the space's centre line, so
-#: the two cutters overlap and leave no ridge, and stay clear of the opposite flank
-BACK_OVERLAP_OF_ROOT_SPACE = 0.2
-
+from wormcam.tools import ground_cutter
 
 @dataclass(frozen=True)
 class EdgeCutter:
@@ -60,11 +58,14 @@ class EdgeCutter:
     edge_towards : int
         +1: the edge rises towards +Z as it leaves the tip; -1 towards -Z.
     height : float
-        y of the cutter's plane, mm (+-rb for a ZI thread).
-    back_z0, back_p, back_x0 : float
+        y of the cutter's plane in the work frame of the motion, mm (+-rb
+        for a ZI thread; the model's y for the plan, the machine's Y for a
+        program run through the machine simulator).
+    back_z0, back_p, back_x0, back_h : float
         The tool's back (the side that does not cut a flank) in its plane,
         relative to the tip, at distance s from the tip along X:
-        z = back_z0 - back_p * atan2(height, back_x0 + s), mm.  Ground so that
+        z = back_z0 - back_p * atan2(back_h, back_x0 + s), mm: a curve of the
+        ground tool, fixed whatever height the tool is set at.  Ground so that
         at full depth its image in the axial section runs just past the thread
         space's centre line: the body removes its half of the space and never
         reaches the other flank, whatever the lead (a back square to the axis
@@ -80,18 +81,22 @@ class EdgeCutter:
     back_z0: float
     back_p: float
     back_x0: float
+    back_h: float
+
+
+def mounted(tool, height: float) -> EdgeCutter:
+    """The ground tool ``tool`` (:class:`wormcam.tools.EdgeTool`) set with its rake plane at ``height``."""
+    return EdgeCutter(tool.name, tool.flank, tool.edge_angle, tool.edge_towards, height,
+                      back_z0=tool.back_z0, back_p=tool.back_p, back_x0=tool.back_x0, back_h=tool.back_h)
 
 
 def cutter_for(geom: wm.ThreadGeometry, flank: str, height: float | None = None,
                name: str | None = None) -> EdgeCutter:
-    """The cutter ground for ``flank`` of ``geom``, set at ``height`` (default: the nominal +-rb)."""
-    sigma = wm.FLANK_SIGN[flank]
-    nominal = wm.cutter_height(geom, flank)
-    delta = BACK_OVERLAP_OF_ROOT_SPACE * float(wm.space_width(geom, geom.r_ded))
-    # image of a back point = tip_z + z + p atan2(h, X): put it at -sigma * delta from the centre
-    return EdgeCutter(name or wm.CUTTER_OF_FLANK[flank], flank, geom.alpha, sigma,
-                      nominal if height is None else height,
-                      back_z0=-sigma * delta - sigma * geom.s0, back_p=geom.p, back_x0=geom.rg)
+    """The cutter ground for ``flank`` of ``geom``, set at model y ``height`` (default: the nominal +-rb)."""
+    from dataclasses import replace
+
+    c = mounted(ground_cutter(geom, flank), wm.cutter_height(geom, flank) if height is None else height)
+    return replace(c, name=name) if name else c
 
 
 @dataclass(frozen=True)
@@ -138,7 +143,9 @@ class WormMotion:
 
     ``z_ref`` is the machine Z that the plan treats as the space centre of
     thread 0 at spindle angle 0 (only for reporting the axial phase; the
-    comparison fits the phase).
+    comparison fits the phase).  ``tool_side`` is where the tools sit in the
+    work frame: -1 on its -x side (the model frame S2, the plan's adapters),
+    +1 on +X (the ISO lathe frame of the machine simulator).
     """
 
     part: str
@@ -148,6 +155,7 @@ class WormMotion:
     source: str = "settings"
     z_ref: float = 0.0
     spindle_rpm: float | None = None
+    tool_side: int = -1
 
 
 @dataclass(frozen=True)
@@ -270,7 +278,7 @@ def worm_motion_from_settings(settings, geom: wm.ThreadGeometry, use_start_angle
     the space centre, see :class:`wormcam.lathe.CutterSetting`).
     """
     p = -settings.feed_direction * settings.lead / (2 * math.pi)
-    cutters = tuple(cutter_for(geom, c.flank, c.height, c.name) for c in settings.cutters)
+    cutters = tuple(cutter_for(geom, c.flank, c.model_y, c.name) for c in settings.cutters)
     passes = []
     for k, (angle, shift) in enumerate(zip(settings.start_angles, settings.start_z_shifts)):
         a, s = (angle, 0.0) if use_start_angles else (0.0, shift)
@@ -319,173 +327,6 @@ def program_lines(program, text: str | None = None, dialect: str | None = None) 
     except Exception:  # noqa: BLE001 - any trouble reading again only costs the line numbers
         return fallback
     return list(lines) if len(again.commands) == len(program.commands) == len(lines) else fallback
-
-
-def _tool_cutters(geom: wm.ThreadGeometry) -> dict:
-    """Tool number -> (name, flank, nominal height) of the two cutters, as :mod:`wormcam.programs` numbers them."""
-    try:
-        from wormcam.programs import TOOL_NUMBERS
-    except ImportError:
-        TOOL_NUMBERS = {"right-side": 1, "left-side": 2}
-    out = {}
-    for flank in wm.FLANKS:
-        name = wm.CUTTER_OF_FLANK[flank]
-        out[TOOL_NUMBERS[name]] = (name, flank, wm.cutter_height(geom, flank))
-    return out
-
-
-def worm_motion_from_program(program, geom: wm.ThreadGeometry, lines: list | None = None,
-                             part: str = "worm", y_axis_up: bool = True) -> WormMotion:
-    """Motion of a canonical lathe program (:class:`wormcam.program.Program`).
-
-    The program gives the tools' positions and passes; the tools' own shape
-    (edge angle, which side it cuts, tip width) is the ground tool's and comes
-    from ``geom`` by tool number.  The Y word is the height with
-    ``y_axis_up`` (the job's ``lathe.y_axis_up``), minus the height without
-    (:func:`wormcam.programs.machine_y`); without a Y word the height is the
-    nominal one the setup sheet asks for.  A synchronised move's lead is per spindle
-    revolution, its start angle counts in the spindle's sense of rotation.
-    """
-    from wormcam import program as pg
-
-    lines = lines or [f"cmd {i + 1}" for i in range(len(program.commands))]
-    tools = _tool_cutters(geom)
-    pos = dict.fromkeys(pg.AXES)
-    tool, spindle, rpm = None, None, None
-    cutters: dict = {}
-    passes = []
-    for cmd, line in zip(program.commands, lines):
-        if isinstance(cmd, pg.ToolSelect):
-            tool = cmd.number
-        elif isinstance(cmd, pg.SpindleOn) and cmd.spindle == "main":
-            spindle, rpm = cmd.direction, cmd.rpm
-        elif isinstance(cmd, pg.SpindleOff) and cmd.spindle == "main":
-            spindle = None
-        if isinstance(cmd, pg.SyncMove) and tool in tools and pos["z"] is not None and pos["x"] is not None:
-            name, flank, nominal = tools[tool]
-            height = (pos["y"] if y_axis_up else -pos["y"]) if pos["y"] is not None else nominal
-            key = (tool, round(height, 12))
-            if key not in cutters:
-                cutters[key] = (len(cutters), cutter_for(geom, flank, height, name))
-            direction = spindle or 1
-            z_end = cmd.z if cmd.z is not None else pos["z"]
-            p = -math.copysign(1.0, z_end - pos["z"]) * direction * cmd.lead_mm / (2 * math.pi)
-            passes.append(SyncPass(cutters[key][0], pos["x"], pos["z"], z_end,
-                                   direction * math.radians(cmd.start_angle_deg), p, None, line))
-        for ax in pg.AXES:
-            v = getattr(cmd, ax, None)
-            if v is not None:
-                pos[ax] = v
-    ordered = tuple(c for _, c in sorted(cutters.values(), key=lambda t: t[0]))
-    return WormMotion(part=part, blank_radius=geom.r_add, cutters=ordered, passes=tuple(passes),
-                      source="program", spindle_rpm=rpm)
-
-
-def _exact(v: float) -> Fraction:
-    """A word value as the exact decimal it was written as (programs write a few decimals)."""
-    return Fraction(repr(float(v)))
-
-
-def wheel_motion_from_program(program, hob: wm.ThreadGeometry, lines: list | None = None) -> HobMotion:
-    """Motion of a canonical hobbing program, gearbox or coordinated (lowered) form.
-
-    Generation happens where the hob is coupled at its deepest centre
-    distance: radial mode is the dwell there, tangential mode the coupled
-    travel along Y.  The ratio is the gearbox's exact ratio, or for
-    coordinated B/C moves dC/dB over the coupled moves as exact decimals
-    (the differential, when Y moves too, by least squares).
-    """
-    from wormcam import program as pg
-
-    lines = lines or [f"cmd {i + 1}" for i in range(len(program.commands))]
-    pos = dict.fromkeys(pg.AXES)
-    hob_sign, coupling, where = None, None, {}
-    x_coupled, y_coupled, coord = [], [], []
-    ratio, hob_rpm = None, None
-    dwells, feeds = [], []          # (x, seconds) while coupled; (cmd, old position) of coupled feeds
-    for cmd, line in zip(program.commands, lines):
-        if isinstance(cmd, pg.SpindleOn) and cmd.spindle == "hob":
-            hob_sign, hob_rpm = cmd.direction, cmd.rpm
-        if isinstance(cmd, pg.Dwell) and coupling is not None:
-            dwells.append((pos["x"], cmd.seconds))
-        if isinstance(cmd, pg.Feed) and coupling is not None and cmd.feed_mm_per_min:
-            feeds.append((cmd, dict(pos)))
-        if isinstance(cmd, pg.GearCouplingOn):
-            coupling = cmd
-            ratio = cmd.ratio
-            where["ratio"] = line
-        if isinstance(cmd, pg.GearCouplingOff):
-            coupling = None
-        if getattr(cmd, "a", None) is not None:
-            where["cross_angle"] = line
-        new = {ax: getattr(cmd, ax, None) if getattr(cmd, ax, None) is not None else pos[ax] for ax in pg.AXES}
-        if isinstance(cmd, pg.Feed) and cmd.b is not None and cmd.c is not None and pos["b"] is not None:
-            coord.append((pos, new, line))
-        if (coupling is not None or (isinstance(cmd, pg.Feed) and cmd.b is not None)) and new["x"] is not None:
-            x_coupled.append((new["x"], line))
-            if isinstance(cmd, pg.Feed) and cmd.y is not None:
-                y_coupled.append((pos["y"], cmd.y))
-        pos = new
-    if ratio is None and coord:
-        db = np.array([float(_exact(n["b"]) - _exact(o["b"])) for o, n, _ in coord])
-        dc = np.array([float(_exact(n["c"]) - _exact(o["c"])) for o, n, _ in coord])
-        dy = np.array([(n["y"] or 0.0) - (o["y"] or 0.0) for o, n, _ in coord])
-        if np.any(np.abs(dy) > 0):
-            sol, *_ = np.linalg.lstsq(np.stack([db, dy], -1), dc, rcond=None)
-            ratio = Fraction(float(sol[0])).limit_denominator(10**6)
-            diff_deg = float(sol[1])
-        else:
-            ratio = sum((_exact(n["c"]) - _exact(o["c"]) for o, n, _ in coord), Fraction(0)) / \
-                sum((_exact(n["b"]) - _exact(o["b"]) for o, n, _ in coord), Fraction(0))
-            diff_deg = 0.0
-        hob_sign = int(np.sign(np.sum(db))) or 1
-        where["ratio"] = coord[0][2]
-    else:
-        diff_deg = coupling.ratio2 if coupling is not None and coupling.ratio2 else 0.0
-        for cmd in program.commands:
-            if isinstance(cmd, pg.GearCouplingOn) and cmd.ratio2:
-                diff_deg = cmd.ratio2
-    if ratio is None or ratio == 0:
-        from wormcam.errors import GeometryError
-        raise GeometryError("hobbing program: no gear coupling and no coordinated hob/table moves: "
-                            "the table never follows the hob")
-    hob_sign = hob_sign or 1
-    a_final = min(x for x, _ in x_coupled) if x_coupled else float(pos["x"] or 0.0)
-    where["centre_distance"] = next((ln for x, ln in x_coupled if x == a_final), None)
-    a_start = max(x for x, _ in x_coupled) if x_coupled else a_final
-    swivel = 0.0
-    for cmd in program.commands:
-        if getattr(cmd, "a", None) is not None:
-            swivel = cmd.a
-    tangential = bool(y_coupled) and any(abs(b - (a or 0.0)) > 1e-9 for a, b in y_coupled)
-    t0 = min(min(a or 0.0, b) for a, b in y_coupled) if tangential else 0.0
-    t1 = max(max(a or 0.0, b) for a, b in y_coupled) if tangential else 0.0
-    ratio_abs = 1 / abs(Fraction(ratio))
-    # generation at final depth, in table revolutions; feeds per table revolution
-    if coord:
-        at_final = [(o, n) for o, n, _ in coord if o["x"] == a_final and n["x"] == a_final]
-        dwell = sum(abs(float(_exact(n["c"]) - _exact(o["c"]))) for o, n in at_final) / 360.0
-        moving = [(o, n) for o, n, _ in coord if n["x"] != o["x"] or (n["y"] or 0.0) != (o["y"] or 0.0)]
-        dc = sum(abs(float(_exact(n["c"]) - _exact(o["c"]))) for o, n in moving) / 360.0
-        dx = sum(abs(n["x"] - o["x"]) for o, n in moving)
-        dy = sum(abs((n["y"] or 0.0) - (o["y"] or 0.0)) for o, n in moving)
-        radial_feed = dx / dc if dc else 0.0
-        tangential_feed = dy / dc if dc else 0.0
-    else:
-        table_rpm = (hob_rpm or 0.0) / float(ratio_abs)
-        dwell = sum(sec for x, sec in dwells if x == a_final) * table_rpm / 60.0
-        radial_feed = next((c.feed_mm_per_min / table_rpm for c, o in feeds if c.x is not None and table_rpm), 0.0)
-        tangential_feed = next((c.feed_mm_per_min / table_rpm for c, o in feeds if c.y is not None and table_rpm), 0.0)
-    if tangential:
-        dwell = 1.0      # the travel generates; a dwell only repeats the last position
-    return HobMotion(
-        hob=hob, cross_angle=math.radians(90.0 + swivel), ratio=ratio_abs, hob_sign=int(hob_sign),
-        table_sign=int(np.sign(float(ratio))) * int(hob_sign),
-        differential_rad_per_mm=math.radians(diff_deg) if tangential else 0.0,
-        mode="tangential" if tangential else "radial", centre_distance=float(a_final),
-        centre_distance_start=float(a_start), tangential_start=t0, tangential_end=t1,
-        radial_feed_mm_per_table_rev=float(radial_feed), tangential_feed_mm_per_table_rev=float(tangential_feed),
-        dwell_table_revs=float(dwell), source="program", lines=where)
 
 
 # --- adapters: the settings the controller holds ------------------------------------------------

@@ -86,7 +86,7 @@ def cutter_outline(cutter, tip_x, x_top: float, n_edge: int) -> np.ndarray:
     u = np.linspace(0.0, 1.0, n_edge)[None, :] * np.maximum(x_top - tip_x, 1e-3) / ca
     edge = np.stack([tip_x + u * ca, e * u * sa], axis=-1)
     dist = (u * ca)[:, ::-1]
-    back_z = cutter.back_z0 - cutter.back_p * np.arctan2(cutter.height, cutter.back_x0 + dist)
+    back_z = cutter.back_z0 - cutter.back_p * np.arctan2(cutter.back_h, cutter.back_x0 + dist)
     back = np.stack([tip_x + dist, back_z], axis=-1)
     return np.concatenate([edge, back], axis=1)
 
@@ -119,7 +119,7 @@ def _images(motion: WormMotion, angle: float, window: tuple[float, float], n_edg
             outline[sel] = cutter_outline(c, tip_x[sel], x_top, n_edge)
     big_x = outline[..., 0]                                            # (n_pass, n_pts)
     h = np.array([c.height for c in motion.cutters])[idx][:, None]
-    polar = np.arctan2(h, -big_x)            # continuous along an outline (X > 0, h fixed)
+    polar = np.arctan2(h, motion.tool_side * big_x)   # continuous along an outline (X > 0, h fixed)
     # wrap once per outline (at its tip), never between its points: a wrap inside an
     # outline would tear it by one lead
     turn = np.angle(np.exp(1j * (angle - polar[:, :1]))) + (polar[:, :1] - polar)

@@ -5,16 +5,16 @@ O0001 (wormcam program: paper m8 z1/z30 worm)
 (thread: 1 start[s], right hand, lead 25.132741 mm, axial pitch 25.132741 mm, blank diameter 96.0000 mm, depth 17.5150 mm)
 (spindle 99 rpm constant, M3 = positive about +Z; Z feed 2488.1 mm/min [limit 5000]; run-in 5.000 mm)
 (infeed flank, 151 passes per cutter and thread)
-(cutter T1 right-side -> left flank, edge 20.7641 deg, height +10.5500 mm, tip X 28.6013 mm at full depth)
-(cutter T2 left-side -> right flank, edge 20.7641 deg, height -10.5500 mm, tip X 28.6013 mm at full depth)
+(cutter T1 right-side -> left flank, edge 20.7641 deg, Y -10.5500 mm, tip X 28.6013 mm at full depth)
+(cutter T2 left-side -> right flank, edge 20.7641 deg, Y +10.5500 mm, tip X 28.6013 mm at full depth)
 (X word = horizontal distance of the tip from the centre plane, not the radius [see the dialect's X convention])
-(Y word = +height of the cutter's edge plane above centre [lathe.y_axis_up = true])
+(axes ISO 841: +X towards the tool, +Y = Z x X [front tool post: +Y down])
 (cutter right-side [T1] cuts the left flank: edge 20.7641 deg, plane 10.5500 mm ABOVE centre)
 G18 G21 G40 G97 G99 (lathe, mm, diameter X words, feed per rev)
 T0101 (right-side cutter)
 G97 S99 M3 (main spindle)
 G00 X102.000
-G00 Y10.550
+G00 Y-10.550
 (right-side thread 1/1 pass 1/151 depth 0.9996)
 G00 Z87.452
 G00 X91.602
@@ -775,7 +775,7 @@ M5 (main spindle)
 T0202 (left-side cutter)
 G97 S99 M3 (main spindle)
 G00 X102.000
-G00 Y-10.550
+G00 Y10.550
 (left-side thread 1/1 pass 1/151 depth 0.9996)
 G00 Z96.681
 G00 X91.602

@@ -5,16 +5,16 @@ O0001 (wormcam program: paper m8 z1/z30 worm)
 (thread: 2 start[s], right hand, lead 25.132741 mm, axial pitch 12.566371 mm, blank diameter 48.0000 mm, depth 8.8000 mm)
 (spindle 198 rpm constant, M3 = positive about +Z; Z feed 4976.3 mm/min [limit 5000]; run-in 13.757 mm)
 (infeed flank, 65 passes per cutter and thread)
-(cutter T1 right-side -> left flank, edge 22.8618 deg, height +9.4870 mm, tip X 11.8759 mm at full depth)
-(cutter T2 left-side -> right flank, edge 22.8618 deg, height -9.4870 mm, tip X 11.8759 mm at full depth)
+(cutter T1 right-side -> left flank, edge 22.8618 deg, Y -9.4870 mm, tip X 11.8759 mm at full depth)
+(cutter T2 left-side -> right flank, edge 22.8618 deg, Y +9.4870 mm, tip X 11.8759 mm at full depth)
 (X word = horizontal distance of the tip from the centre plane, not the radius [see the dialect's X convention])
-(Y word = +height of the cutter's edge plane above centre [lathe.y_axis_up = true])
+(axes ISO 841: +X towards the tool, +Y = Z x X [front tool post: +Y down])
 (cutter right-side [T1] cuts the left flank: edge 22.8618 deg, plane 9.4870 mm ABOVE centre)
 G18 G21 G40 G97 G99 (lathe, mm, diameter X words, feed per rev)
 T0101 (right-side cutter)
 G97 S198 M3 (main spindle)
 G00 X54.000
-G00 Y9.487
+G00 Y-9.487
 (right-side thread 1/2 pass 1/65 depth 0.9964)
 G00 Z59.334
 G00 X41.912
@@ -670,7 +670,7 @@ M5 (main spindle)
 T0202 (left-side cutter)
 G97 S198 M3 (main spindle)
 G00 X54.000
-G00 Y-9.487
+G00 Y9.487
 (left-side thread 1/2 pass 1/65 depth 0.9964)
 G00 Z79.313
 G00 X41.912

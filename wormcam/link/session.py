@@ -62,7 +62,7 @@ def push_report(design, block: EncodedBlock, result: PushResult | None = None) -
         "max_abs_roundoff_length_um": worst.get("mm", 0.0) * 1000.0,
         "roundoff": rep,
         # the errors of what went on the wire (decoded), not of the values before rounding
-        "differential": differential_errors(decode_block(block.raw, load_map()), h.differential_rad_per_mm,
+        "differential": differential_errors(decode_block(block.raw, load_map()), h.c_per_mm_y,
                                             h.tangential_end - h.tangential_start, design.wheel.r_pitch),
     }
 

@@ -1,0 +1,238 @@
+"""A hobbing program on an ISO 841 hobbing machine: the coupled motion of hob and table, and every move checked.
+
+Kinematics (:func:`wormcam.machine.hob_in_table`): the radial slide puts the
+hob's centre at +X from the table axis, the head swivels by A about +X, the
+tangential slide moves the hob by Y along its swivelled axis, B turns the hob
+about that axis and C the table about +Z.  The hob is mounted with its
+thread's axis (the z of :mod:`wormcam.worm`, the thread's own frame) along
+the tool's -Y: a hob is the same solid turned end for end, so this choice
+only moves the phase, which the measurement fits.
+
+From the chain the simulator takes, for the cutting kernel of
+:mod:`sim.dryrun.wheel_cut` (the hob thread's frame S_A, the wheel axis w
+along the table's +Z): the cross angle gamma between the thread's axis and
+the table axis, measured about the common perpendicular +X; the hob's turn
+about its thread axis per degree of B; the table's turn per degree of C; the
+hob's travel along its thread axis per mm of Y.  Nothing here knows what the
+writer meant them to be.
+
+The gear coupling is read as the program states it: an electronic gearbox
+(C follows B at an exact ratio, plus the differential on Y) or coordinated
+B/C moves, whose ratio is dC/dB over the coupled moves.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from wormcam import program as pg
+from wormcam.errors import GeometryError
+from wormcam.machine import hob_in_table
+
+from sim.dryrun.motion import HobMotion
+
+#: samples along a rapid move and along the hob's axis for the collision test
+COLLISION_SAMPLES = 65
+#: a hob closer than this to uncut blank (mm) counts as touching it
+TOUCH_MM = 1e-6
+#: the hob's axis is mounted along this direction of its own frame (see the module docstring)
+THREAD_AXIS_IN_TOOL = np.array([0.0, -1.0, 0.0])
+
+
+@dataclass(frozen=True)
+class Blank:
+    """The wheel blank: a disc of ``radius`` and ``face_width`` centred on the table's Z = 0 (mm)."""
+
+    radius: float
+    face_width: float
+
+
+@dataclass(frozen=True)
+class HobbingRun:
+    motion: HobMotion
+    events: tuple
+    moves_checked: int
+    chain: dict
+
+
+def chain_kinematics(swivel_rad: float) -> dict:
+    """What the chain says at head swivel A = ``swivel_rad``: gamma and the signs of B, C and Y in the thread's terms."""
+    rot, centre = hob_in_table(100.0, 0.0, swivel_rad, 0.0, 0.0)
+    rot, centre = rot[0], centre[0]
+    z_a = rot.apply(THREAD_AXIS_IN_TOOL)                    # thread axis in the table frame
+    y_a = centre / np.linalg.norm(centre)                   # from the table axis to the hob
+    x_a = np.cross(y_a, z_a)
+    w = np.array([0.0, 0.0, 1.0])                           # the table axis
+    gamma = math.atan2(-float(w @ x_a), float(w @ z_a))     # w = (-sin g, 0, cos g) in (x_a, y_a, z_a)
+    spin_axis = rot.apply([0.0, 1.0, 0.0])                  # +B turns the tool about its +Y
+    return {"cross_angle": gamma, "psi1_per_b": float(np.sign(spin_axis @ z_a)),
+            "psi2_per_c": float(np.sign(w @ np.array([0.0, 0.0, 1.0]))),
+            "t_per_y": float(np.sign(spin_axis @ z_a)),      # the slide runs along the tool's +Y
+            "det": float(np.linalg.det(rot.as_matrix()))}
+
+
+def _exact(v: float) -> Fraction:
+    """A word value as the exact decimal it was written as (programs write a few decimals)."""
+    return Fraction(repr(float(v)))
+
+
+def _event(check, line, value, limit, message):
+    return {"check": check, "line": line, "value": value, "limit": limit, "message": message}
+
+
+def hob_blank_clearance(x, y, a, tool, blank: Blank) -> np.ndarray:
+    """Clearance (mm, < 0: interference) between the hob's envelope and the blank, for axis words arrays x, y, a.
+
+    The hob is a cylinder of its tip radius over its cutting length along its
+    axis; the clearance is, over samples of its axis, the distance from the
+    table axis of the cylinder's point nearest to it (within the blank's
+    face), less the blank's radius.
+    """
+    x, y, a = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, float)) for v in (x, y, a)))
+    rot, centre = hob_in_table(x.ravel(), y.ravel(), a.ravel(), 0.0, 0.0)
+    axis = rot.apply(np.array([0.0, 1.0, 0.0]))[:, None, :]
+    s = np.linspace(-0.5, 0.5, COLLISION_SAMPLES) * tool.length
+    q = centre[:, None, :] + s[None, :, None] * axis                      # (n, samples, 3) on the hob axis
+    # towards the table axis, square to the hob axis: the cylinder's point nearest the table axis
+    v = -q * np.array([1.0, 1.0, 0.0])
+    v_perp = v - np.sum(v * axis, -1, keepdims=True) * axis
+    n = np.linalg.norm(v_perp, axis=-1, keepdims=True)
+    p = q + tool.tip_radius * v_perp / np.where(n > 0, n, 1.0)
+    rho = np.hypot(p[..., 0], p[..., 1])
+    inside_face = np.abs(p[..., 2]) < blank.face_width / 2
+    gap = np.where(inside_face, rho - blank.radius, np.inf).min(axis=1)
+    return gap.reshape(x.shape)
+
+
+def run_hobbing_program(program, tool, blank: Blank, lines=None) -> HobbingRun:
+    """Run a canonical hobbing program with ``tool`` (:class:`wormcam.tools.HobbingTool`) on ``blank``.
+
+    Returns the coupled motion in the kernel's terms (:class:`sim.dryrun.motion.HobMotion`)
+    and the move events: ``rapid_collision`` (a rapid whose hob envelope enters
+    the blank), ``gouge`` (an uncoupled feed into the blank), ``tool_not_clear``
+    at the program end.
+
+    Raises
+    ------
+    GeometryError
+        No gear coupling and no coordinated hob/table moves.
+    """
+    lines = lines or [f"cmd {i + 1}" for i in range(len(program.commands))]
+    pos = dict.fromkeys(pg.AXES)
+    b_dir, coupling, where = None, None, {}
+    x_coupled, y_coupled, coord = [], [], []
+    ratio, hob_rpm = None, None
+    dwells, feeds, events = [], [], []
+    checked = 0
+    cut_floor = 0.0          # deepest clearance reached by cutting moves: what is already removed
+
+    def words(p):
+        return (p["x"], p["y"] or 0.0, math.radians(p["a"] or 0.0))
+
+    for cmd, line in zip(program.commands, lines):
+        if isinstance(cmd, pg.SpindleOn) and cmd.spindle == "hob":
+            b_dir, hob_rpm = cmd.direction, cmd.rpm
+        if isinstance(cmd, pg.Dwell) and coupling is not None:
+            dwells.append((pos["x"], cmd.seconds))
+        if isinstance(cmd, pg.Feed) and coupling is not None and cmd.feed_mm_per_min:
+            feeds.append(cmd)
+        if isinstance(cmd, pg.GearCouplingOn):
+            coupling, ratio = cmd, cmd.ratio
+            where["ratio"] = line
+        if isinstance(cmd, pg.GearCouplingOff):
+            coupling = None
+        if getattr(cmd, "a", None) is not None:
+            where["cross_angle"] = line
+        new = {ax: getattr(cmd, ax, None) if getattr(cmd, ax, None) is not None else pos[ax] for ax in pg.AXES}
+        coupled_move = isinstance(cmd, pg.Feed) and cmd.b is not None and cmd.c is not None
+        if coupled_move and pos["b"] is not None:
+            coord.append((pos, new, line))
+        if (coupling is not None or coupled_move) and new["x"] is not None:
+            x_coupled.append((new["x"], line))
+            if isinstance(cmd, pg.Feed) and cmd.y is not None:
+                y_coupled.append((pos["y"], cmd.y))
+        if isinstance(cmd, (pg.Rapid, pg.Feed)) and pos["x"] is not None and new["x"] is not None:
+            checked += 1
+            t = np.linspace(0.0, 1.0, COLLISION_SAMPLES)
+            (x0, y0, a0), (x1, y1, a1) = words(pos), words(new)
+            gap = hob_blank_clearance(x0 + t * (x1 - x0), y0 + t * (y1 - y0), a0 + t * (a1 - a0), tool, blank)
+            cutting = isinstance(cmd, pg.Feed) and (coupling is not None or coupled_move)
+            if cutting:
+                cut_floor = min(cut_floor, float(gap.min()))
+            elif gap.min() < min(0.0, cut_floor, float(gap[0])) - TOUCH_MM:
+                # deeper than anything cut so far, and deeper than where the move started: new material
+                kind = "rapid_collision" if isinstance(cmd, pg.Rapid) else "gouge"
+                i = int(np.argmin(gap))
+                events.append(_event(kind, line, float(gap.min()), min(0.0, cut_floor),
+                                     f"{'rapid' if kind == 'rapid_collision' else 'feed outside the coupled cut'} to "
+                                     f"X{new['x']:.4f} Y{new['y'] or 0.0:.4f}: the {tool.kind.replace('_', ' ')} "
+                                     f"enters uncut blank, {-gap.min():.4f} mm deep at X{x0 + t[i] * (x1 - x0):.4f} "
+                                     f"(the cut so far reached {-min(0.0, cut_floor):.4f} mm)"))
+        if isinstance(cmd, pg.ProgramEnd) and pos["x"] is not None:
+            checked += 1
+            gap = float(hob_blank_clearance(*words(pos), tool, blank)[0])
+            if gap < -TOUCH_MM:
+                events.append(_event("tool_not_clear", line, gap, 0.0,
+                                     f"program end with the {tool.kind.replace('_', ' ')} {-gap:.4f} mm inside "
+                                     "the blank"))
+        pos = new
+    if ratio is None and coord:
+        db = np.array([float(_exact(n["b"]) - _exact(o["b"])) for o, n, _ in coord])
+        dc = np.array([float(_exact(n["c"]) - _exact(o["c"])) for o, n, _ in coord])
+        dy = np.array([(n["y"] or 0.0) - (o["y"] or 0.0) for o, n, _ in coord])
+        if np.any(np.abs(dy) > 0):
+            sol, *_ = np.linalg.lstsq(np.stack([db, dy], -1), dc, rcond=None)
+            ratio = Fraction(float(sol[0])).limit_denominator(10**6)
+            diff_deg = float(sol[1])
+        else:
+            ratio = sum((_exact(n["c"]) - _exact(o["c"]) for o, n, _ in coord), Fraction(0)) / \
+                sum((_exact(n["b"]) - _exact(o["b"]) for o, n, _ in coord), Fraction(0))
+            diff_deg = 0.0
+        b_dir = int(np.sign(np.sum(db))) or 1
+        where["ratio"] = coord[0][2]
+    else:
+        diff_deg = next((c.ratio2 for c in program.commands if isinstance(c, pg.GearCouplingOn) and c.ratio2), 0.0)
+    if ratio is None or ratio == 0:
+        raise GeometryError("hobbing program: no gear coupling and no coordinated hob/table moves: "
+                            "the table never follows the hob")
+    b_dir = b_dir or 1
+    a_final = min(x for x, _ in x_coupled) if x_coupled else float(pos["x"] or 0.0)
+    where["centre_distance"] = next((ln for x, ln in x_coupled if x == a_final), None)
+    a_start = max(x for x, _ in x_coupled) if x_coupled else a_final
+    swivel_deg = next((c.a for c in reversed(program.commands) if getattr(c, "a", None) is not None), 0.0)
+    kin = chain_kinematics(math.radians(swivel_deg))
+    tangential = bool(y_coupled) and any(abs(b - (a or 0.0)) > 1e-9 for a, b in y_coupled)
+    ys = [v for pair in y_coupled for v in pair if v is not None] if tangential else [0.0]
+    ts = sorted(kin["t_per_y"] * y for y in ys)
+    if coord:
+        at_final = [(o, n) for o, n, _ in coord if o["x"] == a_final and n["x"] == a_final]
+        dwell = sum(abs(float(_exact(n["c"]) - _exact(o["c"]))) for o, n in at_final) / 360.0
+        moving = [(o, n) for o, n, _ in coord if n["x"] != o["x"] or (n["y"] or 0.0) != (o["y"] or 0.0)]
+        dc_moving = sum(abs(float(_exact(n["c"]) - _exact(o["c"]))) for o, n in moving) / 360.0
+        dx = sum(abs(n["x"] - o["x"]) for o, n in moving)
+        dy_sum = sum(abs((n["y"] or 0.0) - (o["y"] or 0.0)) for o, n in moving)
+        radial_feed = dx / dc_moving if dc_moving else 0.0
+        tangential_feed = dy_sum / dc_moving if dc_moving else 0.0
+    else:
+        table_rpm = (hob_rpm or 0.0) * float(abs(Fraction(ratio)))
+        dwell = sum(sec for x, sec in dwells if x == a_final) * table_rpm / 60.0
+        radial_feed = next((c.feed_mm_per_min / table_rpm for c in feeds if c.x is not None and table_rpm), 0.0)
+        tangential_feed = next((c.feed_mm_per_min / table_rpm for c in feeds if c.y is not None and table_rpm), 0.0)
+    if tangential:
+        dwell = 1.0      # the travel generates; a dwell only repeats the last position
+    # the thread's and the table's turns, from the machine's B and C through the chain
+    hob_sign = int(kin["psi1_per_b"]) * int(b_dir)
+    table_sign = int(kin["psi2_per_c"]) * int(np.sign(float(ratio))) * int(b_dir)
+    differential = math.radians(diff_deg) * kin["psi2_per_c"] / kin["t_per_y"] if tangential else 0.0
+    motion = HobMotion(
+        hob=tool.thread, cross_angle=kin["cross_angle"], ratio=1 / abs(Fraction(ratio)), hob_sign=hob_sign,
+        table_sign=table_sign, differential_rad_per_mm=differential,
+        mode="tangential" if tangential else "radial", centre_distance=float(a_final),
+        centre_distance_start=float(a_start), tangential_start=ts[0], tangential_end=ts[-1],
+        radial_feed_mm_per_table_rev=float(radial_feed), tangential_feed_mm_per_table_rev=float(tangential_feed),
+        dwell_table_revs=float(dwell), source="machine", lines=where)
+    return HobbingRun(motion=motion, events=tuple(events), moves_checked=checked, chain=kin)

@@ -1,0 +1,169 @@
+"""A lathe program on an ISO 841 lathe: the cutters' screw motions in the work frame, and every move checked.
+
+Kinematics (:func:`wormcam.machine.lathe_work_from_machine`): the tool tip
+sits at the axis words (X, Y, Z) of the machine frame; the work turns by the
+spindle angle phi about +Z (M3 positive).  A synchronised move at lead L
+moves Z by L per revolution, so in the work frame the tip follows the screw
+of parameter p = -sign(dZ) * direction * L / (2 pi) (fact 1: +phi while
+feeding -Z is a right-hand helix), starting at phi = the move's start angle
+after the index.  The tool's edge lies in its rake plane Y = const (the
+plane of the Y word; on a lathe without a Y axis the plane it is packed to),
+so the pass is exactly the motion :mod:`sim.dryrun.worm_cut` maps into axial
+sections, with the tool on the work frame's +X side.
+
+Nothing here knows which flank a cutter should cut or at which height: the
+Y word and the ground tool (:mod:`wormcam.tools`) decide what is cut.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from wormcam import program as pg
+from wormcam.machine import LatheMachine
+
+from sim.dryrun.motion import SyncPass, WormMotion, mounted
+
+#: a tip closer than this to the stock's surface (mm) counts as touching it
+TOUCH_MM = 1e-6
+
+
+@dataclass(frozen=True)
+class Stock:
+    """The blank before cutting: a cylinder of ``radius`` over ``z_lo`` <= Z <= ``z_hi`` (machine Z, mm)."""
+
+    radius: float
+    z_lo: float
+    z_hi: float
+
+
+@dataclass(frozen=True)
+class LatheRun:
+    """What the lathe did: the cut (``motion``) and the move events (``events``, violations as dicts)."""
+
+    motion: WormMotion
+    events: tuple
+    moves_checked: int
+
+
+def _event(check: str, line, value: float, limit: float, message: str) -> dict:
+    return {"check": check, "line": line, "value": value, "limit": limit, "message": message}
+
+
+def segment_min_radius(p0, p1, stock: Stock) -> float:
+    """Smallest distance from the spindle axis of the straight segment p0 -> p1 (X, Y, Z; mm) inside the stock's Z span.
+
+    +inf where the segment never enters the span.  Exact: the squared radius is
+    quadratic along the segment.
+    """
+    p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
+    d = p1 - p0
+    lo, hi = 0.0, 1.0
+    if abs(d[2]) > 1e-15:
+        s0, s1 = sorted(((stock.z_lo - p0[2]) / d[2], (stock.z_hi - p0[2]) / d[2]))
+        lo, hi = max(lo, s0), min(hi, s1)
+    elif not stock.z_lo <= p0[2] <= stock.z_hi:
+        return math.inf
+    if lo > hi:
+        return math.inf
+    a = d[0] ** 2 + d[1] ** 2
+    s = lo if a < 1e-30 else min(max(-(p0[0] * d[0] + p0[1] * d[1]) / a, lo), hi)
+    return float(math.hypot(p0[0] + s * d[0], p0[1] + s * d[1]))
+
+
+def run_lathe_program(program, machine: LatheMachine, tools: dict, stock: Stock, lines=None,
+                      part: str = "worm") -> LatheRun:
+    """Run a canonical lathe program (:class:`wormcam.program.Program`) on ``machine``.
+
+    Parameters
+    ----------
+    tools : dict
+        Tool number -> :class:`wormcam.tools.EdgeTool`.
+    stock : Stock
+        The blank; also what a rapid must not touch.
+    lines : list, optional
+        Program line of each command (for the events).
+
+    Returns
+    -------
+    LatheRun
+        The synchronised passes as a :class:`sim.dryrun.motion.WormMotion`
+        (tool side +1: the ISO frame, tools at +X) and the move events:
+        ``rapid_collision``, ``gouge``, ``tool_not_clear``, ``unknown_tool``.
+    """
+    lines = lines or [f"cmd {i + 1}" for i in range(len(program.commands))]
+    pos = {"x": None, "y": None, "z": None}
+    tool = spindle = rpm = None
+    cutters: dict = {}
+    passes, events = [], []
+    checked = 0
+    fixed_y = None
+
+    def here():
+        y = pos["y"] if machine.has_y_axis else fixed_y
+        return None if pos["x"] is None or pos["z"] is None else (pos["x"], y or 0.0, pos["z"])
+
+    def clear(line, what):
+        nonlocal checked
+        checked += 1
+        p = here()
+        if p is not None and segment_min_radius(p, p, stock) < stock.radius - TOUCH_MM:
+            r = math.hypot(p[0], p[1])
+            events.append(_event("tool_not_clear", line, r, stock.radius,
+                                 f"{what} with the tip at radius {r:.4f} mm, Z{p[2]:+.4f}: inside the stock "
+                                 f"(radius {stock.radius:.4f} mm over Z {stock.z_lo:+.3f}..{stock.z_hi:+.3f})"))
+
+    for cmd, line in zip(program.commands, lines):
+        if isinstance(cmd, pg.ToolSelect):
+            clear(line, f"tool change to T{cmd.number}")
+            tool = tools.get(cmd.number)
+            if tool is None:
+                events.append(_event("unknown_tool", line, cmd.number, 0,
+                                     f"T{cmd.number}: not in the tool table ({sorted(tools)})"))
+            else:
+                # without a Y axis the tool sits where it was packed: its height is a shop fact
+                fixed_y = tool.packed_above_centre / float(machine.frame[2, 1])
+        elif isinstance(cmd, pg.SpindleOn) and cmd.spindle == "main":
+            spindle, rpm = cmd.direction, cmd.rpm
+        elif isinstance(cmd, pg.SpindleOff) and cmd.spindle == "main":
+            spindle = None
+        elif isinstance(cmd, pg.ProgramEnd):
+            clear(line, "program end")
+        if not isinstance(cmd, (pg.Rapid, pg.Feed, pg.SyncMove)):
+            continue
+        start = here()
+        new = dict(pos)
+        for ax in ("x", "y", "z"):
+            if getattr(cmd, ax, None) is not None:
+                new[ax] = getattr(cmd, ax)
+        pos.update(new)
+        end = here()
+        if isinstance(cmd, pg.SyncMove):
+            if tool is not None and start is not None and end is not None:
+                y = start[1]
+                key = (tool.number, round(y, 12))
+                if key not in cutters:
+                    cutters[key] = (len(cutters), mounted(tool, y))
+                direction = spindle or 1
+                p = -math.copysign(1.0, end[2] - start[2]) * direction * cmd.lead_mm / (2 * math.pi)
+                passes.append(SyncPass(cutters[key][0], start[0], start[2], end[2],
+                                       direction * math.radians(cmd.start_angle_deg), p, None, line))
+            continue
+        checked += 1
+        if start is None or end is None:
+            continue
+        r_min = segment_min_radius(start, end, stock)
+        if r_min < stock.radius - TOUCH_MM:
+            kind = "rapid_collision" if isinstance(cmd, pg.Rapid) else "gouge"
+            what = "rapid" if kind == "rapid_collision" else "feed outside a synchronised pass"
+            events.append(_event(kind, line, r_min, stock.radius,
+                                 f"{what} from X{start[0]:.4f} Y{start[1]:.4f} Z{start[2]:+.4f} to "
+                                 f"X{end[0]:.4f} Y{end[1]:.4f} Z{end[2]:+.4f} comes within {r_min:.4f} mm of the "
+                                 f"axis: inside the stock (radius {stock.radius:.4f} mm)"))
+    ordered = tuple(c for _, c in sorted(cutters.values(), key=lambda t: t[0]))
+    motion = WormMotion(part=part, blank_radius=stock.radius, cutters=ordered, passes=tuple(passes),
+                        source="machine", spindle_rpm=rpm, tool_side=+1)
+    return LatheRun(motion=motion, events=tuple(events), moves_checked=checked)
