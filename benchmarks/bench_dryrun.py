@@ -7,7 +7,11 @@ Prints, in one run:
   built with per-step Python loops over the polygon vertices (scalar math,
   one ``shapely.Polygon`` per hob tooth), as a ratio;
 * the seconds per section (build + union + measure) and the deviation reached;
-* the worm's axial section for comparison.
+* the worm's axial section for comparison;
+* the machine simulator (:mod:`sim.machine`: the program's every move walked
+  through the machine chain and checked for collisions, then the same cut)
+  against the settings route, seconds per worm and per wheel section at the
+  1 um resolution, as a ratio (the goal: at most 2x).
 
 Run: ``.venv/bin/python benchmarks/bench_dryrun.py``.
 """
@@ -123,6 +127,39 @@ def main() -> None:
     t9 = time.perf_counter()
     print(f"worm axial section: {len(m.passes)} passes, {t9 - t8:.3f} s, max deviation "
           f"{rw['max_deviation_um']:.4f} um")
+    machine_simulator(d)
+
+
+def machine_simulator(d) -> None:
+    """Seconds per section: the machine simulator from the programs vs the dry run of the settings."""
+    from wormcam.dryrun_outputs import simulate_program
+    from wormcam.programs import hobbing_program_for, lathe_program_for
+
+    faces = wcut.default_faces(d, 3)
+    worm_prog, hob_prog = lathe_program_for(d), hobbing_program_for(d)
+    t0 = time.perf_counter()
+    base_worm = wc.dry_run_worm(worm_motion_from_settings(lathe_settings(d), d.worm), d.worm)
+    t1 = time.perf_counter()
+    run = simulate_program(d, worm_prog)
+    sim_worm = wc.dry_run_worm(run["motion"], d.worm)
+    t2 = time.perf_counter()
+    n_worm = len(base_worm["sections"])
+    print(f"machine simulator, worm ({run['tally']['machine_simulator_moves']} moves checked, "
+          f"{n_worm} sections):")
+    print(f"  settings route  : {(t1 - t0) / n_worm:.4f} s per section, {base_worm['max_deviation_um']:.3f} um")
+    print(f"  machine from the program: {(t2 - t1) / n_worm:.4f} s per section, "
+          f"{sim_worm['max_deviation_um']:.3f} um   ratio {(t2 - t1) / (t1 - t0):.2f}x (goal <= 2x)")
+    t3 = time.perf_counter()
+    base_wheel = wcut.dry_run_wheel(wheel_motion_from_settings(hobbing_settings(d), d.hob), d, faces=faces)
+    t4 = time.perf_counter()
+    run = simulate_program(d, hob_prog)
+    sim_wheel = wcut.dry_run_wheel(run["motion"], d, faces=faces)
+    t5 = time.perf_counter()
+    print(f"machine simulator, wheel ({run['tally']['machine_simulator_moves']} moves checked, "
+          f"{len(faces)} sections):")
+    print(f"  settings route  : {(t4 - t3) / len(faces):.4f} s per section, {base_wheel['max_deviation_um']:.3f} um")
+    print(f"  machine from the program: {(t5 - t4) / len(faces):.4f} s per section, "
+          f"{sim_wheel['max_deviation_um']:.3f} um   ratio {(t5 - t4) / (t4 - t3):.2f}x (goal <= 2x)")
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ SECTIONS = (
     ("programs", "Programs"),
     ("link", "Controller link"),
     ("dry_run", "Dry run"),
+    ("machine", "Machine definition"),
 )
 MAX_LIST_ROWS = 40
 
@@ -85,7 +86,9 @@ def render_html(report: dict, out: Path) -> str:
                if failed else '<div class="ok"><b>All checks passed.</b></div>')
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>wormcam: {html.escape(str(report.get('job')))}</title>",
              f"<style>{STYLE}</style></head><body>",
-             f"<h1>wormcam report: {html.escape(str(report.get('job')))}</h1>", verdict]
+             f"<h1>wormcam report: {html.escape(str(report.get('job')))}</h1>",
+             f"<p>Machine definition: <b>{html.escape(str((report.get('machine') or {}).get('name', '')))}</b> "
+             "(ISO 841 frames; the programs were run on it by the machine simulator)</p>", verdict]
     known = {k for k, _ in SECTIONS}
     for key, title in SECTIONS + tuple((k, k) for k in report if k not in known):
         if key in ("job", "checks_failed", "outputs", "_shared") or key not in report:

@@ -35,7 +35,8 @@ def run_job(design: SetDesign, outdir: str | Path, stages: tuple[str, ...] = STA
     """Run every stage on ``design``, write ``report.json`` and return the report."""
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    report: dict = {"job": design.job.name, "checks_failed": [], "outputs": [], "_shared": {}}
+    report: dict = {"job": design.job.name, "machine": design.machine.summary(), "checks_failed": [],
+                    "outputs": [], "_shared": {}}
     for path in stages:
         _stage(path)(design, out, report)
     report.pop("_shared")

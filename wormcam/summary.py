@@ -47,6 +47,7 @@ def design_summary(design: SetDesign) -> dict:
     """Model and settings of ``design`` as nested dicts of plain numbers and strings."""
     return {
         "job": {"name": design.job.name, "source": design.job.source},
+        "machine": design.machine.summary(),
         "worm": {**thread_summary(design.worm), "thread_length_mm": design.thread_length},
         "hob": {**thread_summary(design.hob), "backlash_mm": design.backlash,
                 "equal_to_worm": design.hob_is_worm},
