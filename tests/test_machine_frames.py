@@ -334,3 +334,20 @@ def test_rs274_is_really_run():
 
     exe = require_tool("rs274")
     assert subprocess.run([exe, "-g", "/dev/null"], capture_output=True, timeout=30).returncode in (0, 1)
+
+
+@pytest.mark.parametrize("hand", ["right", "left"])
+@pytest.mark.parametrize("direction", ["cw", "ccw"])
+def test_the_register_block_is_in_the_iso_frame(hand, direction):
+    """What the controller receives obeys the same facts: Y of each cutter, B and C directions, the differential."""
+    from wormcam.settings_block import design_block
+
+    d = design_from({"worm.hand": hand, "hobbing.hob_direction": direction})
+    v = design_block(d)
+    h = 1 if hand == "right" else -1
+    b = 1 if direction == "cw" else -1
+    rb = d.worm.rb
+    assert v["cutter_right.height_mm"] == pytest.approx(-h * rb) and v["cutter_left.height_mm"] == pytest.approx(h * rb)
+    assert v["hobbing.hob_sign"] == b and v["hobbing.table_sign"] == -h * b          # fact 5
+    assert v["hobbing.differential_deg_per_mm"] == pytest.approx(360 / (math.pi * d.hob.axial_module * 30))  # fact 6
+    assert v["hobbing.differential_numerator"] > 0
