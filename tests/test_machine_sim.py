@@ -270,3 +270,48 @@ def test_segment_min_radius_is_exact():
     inside = (pts[:, 2] >= -5) & (pts[:, 2] <= 5)
     want = np.hypot(pts[inside, 0], pts[inside, 1]).min()
     assert segment_min_radius(p0, p1, stock) == pytest.approx(want, abs=1e-6)
+
+
+def test_a_move_into_the_chuck_zone_is_a_collision():
+    d = design_from({"machine.lathe_chuck_face_z_mm": -80.0})
+    prog = _insert_before(lathe_program_for(d), pg.ProgramEnd, [pg.Rapid(z=-90.0)])     # behind the chuck face
+    run, text = _lathe_run(d, prog)
+    (hit,) = _events(run, "chuck_collision")
+    assert "Z-90" in text.splitlines()[hit["line"] - 1].replace(" ", "").replace("Z-90.0000", "Z-90")
+    assert _events(simulate_program(design_from({}), lathe_program_for(design_from({}))), "chuck_collision") == []
+
+
+TWO_START_LEFT_OVERSIZE = {**REFERENCE_OVERRIDES["two-start-41"], "worm.hand": "left", "hob.pitch_diameter_mm": 44.0}
+
+
+def test_two_start_left_hand_oversize_hob_job_is_cut_within_1um_from_its_programs():
+    """The issue's second reference job, every part from its programs through the simulator."""
+    d = design_from(TWO_START_LEFT_OVERSIZE)
+    for part in ("worm", "hob"):
+        run = simulate_program(d, lathe_program_for(d, part), part=part)
+        assert _events(run) == []
+        r = wc.dry_run_worm(run["motion"], getattr(d, part))
+        assert r["passed"] and r["max_deviation_um"] < TOL_UM, part
+    for mode in ("radial", "tangential"):
+        run = simulate_program(d, hobbing_program_for(d, mode))
+        assert _events(run) == [] and math.degrees(run["motion"].cross_angle) > 90     # left hand: A > 0
+        r = wcut.dry_run_wheel(run["motion"], d)
+        assert r["passed"] and r["max_deviation_um"] < TOL_UM, mode
+
+
+@pytest.mark.parametrize("key, value, words", [
+    ("lathe_kind", '"mill"', ["machine] lathe_kind='mill'", "iso-lathe"]),
+    ("lathe_y_direction", '"up"', ["machine.lathe_y_direction='up'", "left-handed"]),
+    ("lathe_spindle_index", "false", ["machine.lathe_spindle_index=false", "2-start"]),
+])
+def test_bad_machine_definitions_get_one_line(tmp_path, key, value, words):
+    from conftest import job_text
+
+    job = tmp_path / "job.toml"
+    text = job_text(REFERENCE_OVERRIDES["two-start-41"])
+    job.write_text(text + f"\n[machine]\n{key} = {value}\n" if "[machine]" not in text else text)
+    res = subprocess.run([sys.executable, "-m", "wormcam", "design", str(job)], capture_output=True, text=True,
+                         timeout=120)
+    assert res.returncode == 2 and res.stdout == ""
+    err = res.stderr.strip()
+    assert len(err.splitlines()) == 1 and all(w in err for w in words), err

@@ -108,6 +108,10 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
     ),
     "machine": (
         Key("name", (str,), "ISO 841 lathe and hobbing machine", "", "name of the machine definition, shown in the reports"),
+        Key("lathe_kind", (str,), "iso-lathe", "", "kinematics of the lathe: Z spindle, X towards the tool, "
+            "Y = Z x X, C spindle angle", ("iso-lathe",)),
+        Key("hobbing_kind", (str,), "iso-hobbing", "", "kinematics of the hobbing machine: X radial, A swivel, Y "
+            "tangential along the hob axis, B hob, C table", ("iso-hobbing",)),
         Key("lathe_tool_post", (str,), "front", "", "where the lathe's tool post sits: front (operator's side, +Y "
             "points down) or rear (slant bed, +Y up); decides only whether a cutter is above or below centre",
             ("front", "rear")),
@@ -116,6 +120,9 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         Key("lathe_y_direction", (str,), "auto", "", "shop direction of the lathe's +Y; auto: Z x X (right-handed); "
             "a stated direction must agree", ("auto", "up", "down")),
         Key("lathe_spindle_index", (bool,), True, "", "the spindle has an index pulse (multi-start threads need it)"),
+        Key("lathe_chuck_face_z_mm", _NUM, -250.0, "mm", "Z of the chuck's (or fixture's) face; no move may "
+            "enter the chuck zone below it"),
+        Key("lathe_chuck_radius_mm", _NUM, 100.0, "mm", "radius of the chuck zone about the spindle axis"),
         Key("hobbing_x_direction", (str,), "rear", "", "shop direction of the hobbing machine's +X, from the table "
             "axis towards the hob", ("right", "left", "rear", "front")),
         Key("hobbing_z_direction", (str,), "up", "", "shop direction of +Z, the table axis away from the table",
@@ -210,10 +217,14 @@ class HobbingSpec:
 @dataclass(frozen=True)
 class MachineSpec:
     name: str
+    lathe_kind: str
+    hobbing_kind: str
     lathe_tool_post: str
     lathe_z_direction: str
     lathe_y_direction: str
     lathe_spindle_index: bool
+    lathe_chuck_face_z_mm: float
+    lathe_chuck_radius_mm: float
     hobbing_x_direction: str
     hobbing_z_direction: str
     hobbing_y_direction: str

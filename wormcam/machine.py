@@ -106,6 +106,8 @@ class LatheMachine:
         True: the cutter height is a programmed Y; False: set by packing.
     spindle_index : bool
         The spindle has an index pulse (needed to start synchronised passes in phase).
+    chuck_face_z, chuck_radius : float
+        The chuck zone: Z <= chuck_face_z within chuck_radius of the axis, mm.
     """
 
     tool_post: str
@@ -113,6 +115,8 @@ class LatheMachine:
     y_direction: str
     has_y_axis: bool
     spindle_index: bool
+    chuck_face_z: float = -math.inf
+    chuck_radius: float = 0.0
 
     @property
     def x_direction(self) -> str:
@@ -165,9 +169,11 @@ class MachineDefinition:
         lf, hf = self.lathe.frame, self.hobbing.frame
         axes = lambda f: {a: direction_name(f[:, i]) for i, a in enumerate("XYZ")}  # noqa: E731
         return {"name": self.name,
-                "lathe": {"tool_post": self.lathe.tool_post, "axes": axes(lf), "has_y_axis": self.lathe.has_y_axis,
+                "lathe": {"kind": "iso-lathe", "tool_post": self.lathe.tool_post, "axes": axes(lf),
+                          "chuck_face_z_mm": self.lathe.chuck_face_z, "chuck_radius_mm": self.lathe.chuck_radius,
+                          "has_y_axis": self.lathe.has_y_axis,
                           "spindle_index": self.lathe.spindle_index, "det": round(float(np.linalg.det(lf)), 12)},
-                "hobbing": {"axes": axes(hf), "det": round(float(np.linalg.det(hf)), 12)}}
+                "hobbing": {"kind": "iso-hobbing", "axes": axes(hf), "det": round(float(np.linalg.det(hf)), 12)}}
 
 
 def machine_definition(spec) -> MachineDefinition:
@@ -185,7 +191,10 @@ def machine_definition(spec) -> MachineDefinition:
     auto_y = direction_name(np.cross(DIRECTIONS[m.lathe_z_direction], DIRECTIONS[m.lathe_tool_post]))
     lathe = LatheMachine(tool_post=m.lathe_tool_post, z_direction=m.lathe_z_direction,
                          y_direction=auto_y if m.lathe_y_direction == "auto" else m.lathe_y_direction,
-                         has_y_axis=spec.lathe.has_y_axis, spindle_index=m.lathe_spindle_index)
+                         has_y_axis=spec.lathe.has_y_axis, spindle_index=m.lathe_spindle_index,
+                         chuck_face_z=m.lathe_chuck_face_z_mm, chuck_radius=m.lathe_chuck_radius_mm)
+    if m.lathe_chuck_radius_mm <= 0:
+        raise ConfigError(f"machine.lathe_chuck_radius_mm={m.lathe_chuck_radius_mm:g} mm: must be > 0")
     lathe.frame  # noqa: B018 - refuses a left-handed triple now, naming the key
     if m.hobbing_x_direction not in HORIZONTAL:
         raise ConfigError(f"machine.hobbing_x_direction={m.hobbing_x_direction!r}: the radial axis is horizontal "

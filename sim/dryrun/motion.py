@@ -41,53 +41,36 @@ from fractions import Fraction
 import numpy as np
 
 from wormcam import worm as wm
-from wormcam.tools import ground_cutter
+from wormcam.tools import EdgeTool, ground_cutter
+
 
 @dataclass(frozen=True)
 class EdgeCutter:
-    """A straight-edged lathe cutter, in its own plane y = ``height``.
+    """A ground straight-edged cutter (:class:`wormcam.tools.EdgeTool`) set with its rake plane at y = ``height``.
 
-    Attributes
-    ----------
-    name : str
-        "right-side" or "left-side".
-    flank : str
-        Flank it is meant to generate ("left" for the right-side cutter).
-    edge_angle : float
-        Angle of the edge from the radial (x) direction, rad.
-    edge_towards : int
-        +1: the edge rises towards +Z as it leaves the tip; -1 towards -Z.
-    height : float
-        y of the cutter's plane in the work frame of the motion, mm (+-rb
-        for a ZI thread; the model's y for the plan, the machine's Y for a
-        program run through the machine simulator).
-    back_z0, back_p, back_x0, back_h : float
-        The tool's back (the side that does not cut a flank) in its plane,
-        relative to the tip, at distance s from the tip along X:
-        z = back_z0 - back_p * atan2(back_h, back_x0 + s), mm: a curve of the
-        ground tool, fixed whatever height the tool is set at.  Ground so that
-        at full depth its image in the axial section runs just past the thread
-        space's centre line: the body removes its half of the space and never
-        reaches the other flank, whatever the lead (a back square to the axis
-        would gouge the opposite flank of a steep thread).  The program does
-        not know the tool's body; this is the simulation's assumption.
+    ``height`` is in the work frame of the motion, mm (+-rb for a ZI thread:
+    the model's y for the plan, the machine's Y for a program run through the
+    machine simulator).  The tool's shape (edge angle, which way the edge
+    rises, its back) is the ground tool's, whatever height it is set at: the
+    back is ground so that at full depth its image in the axial section runs
+    just past the thread space's centre line, so the body removes its half of
+    the space and never reaches the other flank, whatever the lead.  The
+    program does not know the tool's body; this is the simulation's assumption.
     """
 
-    name: str
-    flank: str
-    edge_angle: float
-    edge_towards: int
+    tool: EdgeTool
     height: float
-    back_z0: float
-    back_p: float
-    back_x0: float
-    back_h: float
+
+    def __getattr__(self, name):
+        # name, flank, edge_angle, edge_towards and the back's parameters are the ground tool's
+        if name.startswith("__"):
+            raise AttributeError(name)
+        return getattr(self.tool, name)
 
 
-def mounted(tool, height: float) -> EdgeCutter:
-    """The ground tool ``tool`` (:class:`wormcam.tools.EdgeTool`) set with its rake plane at ``height``."""
-    return EdgeCutter(tool.name, tool.flank, tool.edge_angle, tool.edge_towards, height,
-                      back_z0=tool.back_z0, back_p=tool.back_p, back_x0=tool.back_x0, back_h=tool.back_h)
+def mounted(tool: EdgeTool, height: float) -> EdgeCutter:
+    """The ground tool ``tool`` set with its rake plane at ``height``."""
+    return EdgeCutter(tool, height)
 
 
 def cutter_for(geom: wm.ThreadGeometry, flank: str, height: float | None = None,
@@ -95,8 +78,9 @@ def cutter_for(geom: wm.ThreadGeometry, flank: str, height: float | None = None,
     """The cutter ground for ``flank`` of ``geom``, set at model y ``height`` (default: the nominal +-rb)."""
     from dataclasses import replace
 
-    c = mounted(ground_cutter(geom, flank), wm.cutter_height(geom, flank) if height is None else height)
-    return replace(c, name=name) if name else c
+    tool = ground_cutter(geom, flank)
+    return mounted(replace(tool, name=name) if name else tool,
+                   wm.cutter_height(geom, flank) if height is None else height)
 
 
 @dataclass(frozen=True)

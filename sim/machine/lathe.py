@@ -92,7 +92,8 @@ def run_lathe_program(program, machine: LatheMachine, tools: dict, stock: Stock,
     LatheRun
         The synchronised passes as a :class:`sim.dryrun.motion.WormMotion`
         (tool side +1: the ISO frame, tools at +X) and the move events:
-        ``rapid_collision``, ``gouge``, ``tool_not_clear``, ``unknown_tool``.
+        ``rapid_collision``, ``gouge``, ``chuck_collision`` (any move into the chuck zone of the machine
+        definition), ``tool_not_clear``, ``unknown_tool``.
     """
     lines = lines or [f"cmd {i + 1}" for i in range(len(program.commands))]
     pos = {"x": None, "y": None, "z": None}
@@ -101,6 +102,7 @@ def run_lathe_program(program, machine: LatheMachine, tools: dict, stock: Stock,
     passes, events = [], []
     checked = 0
     fixed_y = None
+    chuck = Stock(machine.chuck_radius, -math.inf, machine.chuck_face_z)
 
     def here():
         y = pos["y"] if machine.has_y_axis else fixed_y
@@ -142,6 +144,11 @@ def run_lathe_program(program, machine: LatheMachine, tools: dict, stock: Stock,
         pos.update(new)
         end = here()
         if isinstance(cmd, pg.SyncMove):
+            checked += 1
+            if start is not None and end is not None and segment_min_radius(start, end, chuck) < machine.chuck_radius:
+                events.append(_event("chuck_collision", line, end[2], machine.chuck_face_z,
+                                     f"synchronised pass to Z{end[2]:+.4f} runs into the chuck zone "
+                                     f"(Z <= {machine.chuck_face_z:+.3f})"))
             if tool is not None and start is not None and end is not None:
                 y = start[1]
                 key = (tool.number, round(y, 12))
@@ -155,6 +162,11 @@ def run_lathe_program(program, machine: LatheMachine, tools: dict, stock: Stock,
         checked += 1
         if start is None or end is None:
             continue
+        r_chuck = segment_min_radius(start, end, chuck)
+        if r_chuck < machine.chuck_radius:
+            events.append(_event("chuck_collision", line, r_chuck, machine.chuck_radius,
+                                 f"move to X{end[0]:.4f} Z{end[2]:+.4f} enters the chuck zone (Z <= "
+                                 f"{machine.chuck_face_z:+.3f} within {machine.chuck_radius:g} mm of the axis)"))
         r_min = segment_min_radius(start, end, stock)
         if r_min < stock.radius - TOUCH_MM:
             kind = "rapid_collision" if isinstance(cmd, pg.Rapid) else "gouge"
