@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from wormcam.errors import DesignError
+from wormcam.errors import DesignError, WormcamError
 
 from conftest import design_from
 
@@ -31,7 +31,8 @@ from conftest import design_from
     ({"worm.thread_length_mm": -1.0}, ["worm.thread_length_mm=-1", "positive"]),
 ])
 def test_bad_designs_name_parameter_value_and_bound(overrides, fragments):
-    with pytest.raises(DesignError) as exc:
+    # the schema's bounds (ConfigError) catch the plain range errors before the design checks
+    with pytest.raises(WormcamError) as exc:
         design_from(overrides)
     for fragment in fragments:
         assert fragment in str(exc.value)

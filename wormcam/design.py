@@ -169,6 +169,14 @@ def build_design(job: JobSpec) -> SetDesign:
             f"interference: the wheel's tip would reach the worm's root; it must not exceed "
             f"{2 * (a - worm.r_ded):.4f} mm"))
 
+    # the worm's tip cylinder meets the wheel's throat over |z| <= half_reach: beyond it nothing cuts
+    # (or meshes with) the wheel's tip, so the face cannot be generated there
+    half_reach = math.sqrt(max(worm.r_add**2 - (a - wheel.r_add) ** 2, 0.0))
+    if wheel.face_width / 2 > half_reach:
+        raise DesignError(bound_message(
+            "wheel.face_width_mm", wh.face_width_mm,
+            f"must not exceed 2*sqrt(ra1^2-(a-ra2)^2) = {2 * half_reach:.4f} mm, where the worm's tip "
+            "cylinder leaves the wheel's throat"))
     backlash = hb.backlash_mm
     if backlash < 0:
         raise DesignError(bound_message("hob.backlash_mm", backlash, "must not be negative"))
@@ -188,6 +196,10 @@ def build_design(job: JobSpec) -> SetDesign:
         engagement = 2 * math.sqrt(max(wheel.r_add**2 - (a - worm.r_add) ** 2, 0.0))
         length = math.ceil(engagement + worm.axial_pitch)
     _positive("worm.thread_length_mm", length)
+    if length < worm.axial_pitch:
+        raise DesignError(bound_message("worm.thread_length_mm", length,
+                                        f"must be at least one axial pitch, {worm.axial_pitch:.4f} mm "
+                                        "(a shorter length holds no whole thread profile)"))
     return SetDesign(job=job, worm=worm, hob=hob, wheel=wheel, centre_distance=a,
                      thread_length=float(length), backlash=backlash)
 

@@ -16,7 +16,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError
+from .errors import ConfigError, bound_message
 
 DEFAULT_JOB_NAME = "paper-m8-z1-z30.toml"
 
@@ -36,6 +36,34 @@ class Key:
     unit: str
     doc: str
     choices: tuple[str, ...] = ()
+    #: physical bounds of a number: lo <= value <= hi (lo < value when ``lo_open``); None = no such bound
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+
+    def bound_text(self) -> str:
+        """The allowed range as interval text, e.g. ``(0, 100] mm`` ("" for non-numbers)."""
+        if self.lo is None and self.hi is None:
+            return ""
+        lo = "-inf" if self.lo is None else f"{self.lo:g}"
+        hi = "inf" if self.hi is None else f"{self.hi:g}"
+        return (f"{'(' if self.lo_open or self.lo is None else '['}{lo}, {hi}{')' if self.hi_open else ']'}"
+                + (f" {self.unit}" if self.unit else ""))
+
+    def check(self, value) -> str | None:
+        """The broken rule for ``value`` (a finite number), or None when it lies within the bounds."""
+        if self.lo is not None and (value <= self.lo if self.lo_open else value < self.lo):
+            if self.lo == 0:
+                rule = "must be positive" if self.lo_open else "must not be negative"
+            elif self.lo == 1 and int in self.kind and float not in self.kind:
+                rule = "must be a positive integer"
+            else:
+                rule = f"must be {'above' if self.lo_open else 'at least'} {self.lo:g}"
+            return f"{rule} (bounds {self.bound_text()})"
+        if self.hi is not None and (value >= self.hi if self.hi_open else value > self.hi):
+            return f"must {'be below' if self.hi_open else 'not exceed'} {self.hi:g} (bounds {self.bound_text()})"
+        return None
 
 
 REQUIRED = object()
@@ -43,85 +71,96 @@ OPTIONAL = None
 
 _NUM = (int, float)
 
+
+def _pos(hi: float) -> dict:
+    """Bounds of a strictly positive quantity up to ``hi``."""
+    return {"lo": 0, "lo_open": True, "hi": hi}
+
+
+def _range(lo: float, hi: float) -> dict:
+    """Closed bounds [lo, hi]."""
+    return {"lo": lo, "hi": hi}
+
 SCHEMA: dict[str, tuple[Key, ...]] = {
     "job": (
         Key("name", (str,), "", "", "free text naming the job; printed in headers and reports"),
     ),
     "worm": (
-        Key("axial_module_mm", _NUM, REQUIRED, "mm", "axial module m of the worm (= transverse module of the wheel)"),
-        Key("threads", (int,), REQUIRED, "", "number of threads (starts) z1, a positive integer"),
+        Key("axial_module_mm", _NUM, REQUIRED, "mm", "axial module m of the worm (= transverse module of the wheel)", **_pos(100)),
+        Key("threads", (int,), REQUIRED, "", "number of threads (starts) z1, a positive integer", **_range(1, 12)),
         Key("hand", (str,), "right", "", "hand of the thread", ("right", "left")),
-        Key("pitch_diameter_mm", _NUM, REQUIRED, "mm", "pitch (reference) diameter d1"),
-        Key("addendum_diameter_mm", _NUM, REQUIRED, "mm", "tip diameter da1"),
-        Key("dedendum_diameter_mm", _NUM, REQUIRED, "mm", "root diameter df1; the cutters' tips reach it"),
-        Key("normal_pressure_angle_deg", _NUM, OPTIONAL, "deg", "normal pressure angle at the pitch cylinder; gives the base diameter"),
+        Key("pitch_diameter_mm", _NUM, REQUIRED, "mm", "pitch (reference) diameter d1", **_pos(2000)),
+        Key("addendum_diameter_mm", _NUM, REQUIRED, "mm", "tip diameter da1", **_pos(2000)),
+        Key("dedendum_diameter_mm", _NUM, REQUIRED, "mm", "root diameter df1; the cutters' tips reach it", **_pos(2000)),
+        Key("normal_pressure_angle_deg", _NUM, OPTIONAL, "deg", "normal pressure angle at the pitch cylinder; gives the base diameter",
+            lo=0, lo_open=True, hi=45, hi_open=True),
         Key("base_diameter_mm", _NUM, OPTIONAL, "mm", "base cylinder diameter db; used as given when present "
-            f"(must agree with the pressure angle within {BASE_DIAMETER_AGREEMENT_MM} mm if both are given)"),
+            f"(must agree with the pressure angle within {BASE_DIAMETER_AGREEMENT_MM} mm if both are given)", **_pos(2000)),
         Key("thread_length_mm", _NUM, OPTIONAL, "mm", "threaded length b1; default: the engagement length "
-            "2*sqrt(ra2^2-(a-ra1)^2) plus one axial pitch, rounded up to 1 mm"),
+            "2*sqrt(ra2^2-(a-ra1)^2) plus one axial pitch, rounded up to 1 mm", **_pos(5000)),
     ),
     "wheel": (
-        Key("teeth", (int,), REQUIRED, "", "number of teeth z2"),
-        Key("pitch_diameter_mm", _NUM, REQUIRED, "mm", "pitch diameter d2; must equal axial_module_mm * teeth"),
-        Key("addendum_diameter_mm", _NUM, REQUIRED, "mm", "tip (throat) diameter da2"),
-        Key("dedendum_diameter_mm", _NUM, REQUIRED, "mm", "root diameter df2"),
-        Key("face_width_mm", _NUM, REQUIRED, "mm", "face width b2, centred on the worm's axial plane"),
+        Key("teeth", (int,), REQUIRED, "", "number of teeth z2", **_range(1, 2000)),
+        Key("pitch_diameter_mm", _NUM, REQUIRED, "mm", "pitch diameter d2; must equal axial_module_mm * teeth", **_pos(10000)),
+        Key("addendum_diameter_mm", _NUM, REQUIRED, "mm", "tip (throat) diameter da2", **_pos(10000)),
+        Key("dedendum_diameter_mm", _NUM, REQUIRED, "mm", "root diameter df2", **_pos(10000)),
+        Key("face_width_mm", _NUM, REQUIRED, "mm", "face width b2, centred on the worm's axial plane", **_pos(2000)),
     ),
     "hob": (
-        Key("pitch_diameter_mm", _NUM, OPTIONAL, "mm", "hob pitch diameter; default: the worm's (a hob equal to the worm)"),
-        Key("backlash_mm", _NUM, 0.0, "mm", "delta S0: the hob's extra axial tooth thickness; the wheel's teeth come out thinner by it"),
+        Key("pitch_diameter_mm", _NUM, OPTIONAL, "mm", "hob pitch diameter; default: the worm's (a hob equal to the worm)", **_pos(2000)),
+        Key("backlash_mm", _NUM, 0.0, "mm", "delta S0: the hob's extra axial tooth thickness; the wheel's teeth come out thinner by it", **_range(0, 10)),
     ),
     "lathe": (
-        Key("max_spindle_rpm", _NUM, 2000.0, "rpm", "spindle speed limit"),
-        Key("cutting_speed_m_per_min", _NUM, 30.0, "m/min", "cutting speed at the worm's tip diameter for the spindle speed"),
-        Key("spindle_rpm", _NUM, OPTIONAL, "rpm", "fixed spindle speed; default: from the cutting speed, capped by the limits"),
-        Key("z_feed_limit_mm_per_min", _NUM, 5000.0, "mm/min", "maximum Z feed; lead x rpm must stay below it"),
-        Key("z_accel_mm_per_s2", _NUM, 500.0, "mm/s^2", "Z acceleration; sets the run-in for the synchronised speed"),
-        Key("x_travel_mm", _NUM, 200.0, "mm", "X travel available (diameter words up to this)"),
-        Key("z_travel_mm", _NUM, 600.0, "mm", "Z travel available, centred on the worm's mid-length"),
+        Key("max_spindle_rpm", _NUM, 2000.0, "rpm", "spindle speed limit", **_pos(20000)),
+        Key("cutting_speed_m_per_min", _NUM, 30.0, "m/min", "cutting speed at the worm's tip diameter for the spindle speed", **_pos(2000)),
+        Key("spindle_rpm", _NUM, OPTIONAL, "rpm", "fixed spindle speed; default: from the cutting speed, capped by the limits", **_pos(20000)),
+        Key("z_feed_limit_mm_per_min", _NUM, 5000.0, "mm/min", "maximum Z feed; lead x rpm must stay below it", **_pos(100000)),
+        Key("z_accel_mm_per_s2", _NUM, 500.0, "mm/s^2", "Z acceleration; sets the run-in for the synchronised speed", **_pos(100000)),
+        Key("x_travel_mm", _NUM, 200.0, "mm", "X travel available (diameter words up to this)", **_pos(5000)),
+        Key("z_travel_mm", _NUM, 600.0, "mm", "Z travel available, centred on the worm's mid-length", **_pos(10000)),
         Key("has_y_axis", (bool,), True, "", "true: the cutter height +-rb is a programmed Y; false: set it physically"),
         Key("y_axis_up", (bool,), True, "", "true: +Y points up at the (front) tool, so the Y word is the cutter's "
             "height above centre; false: Y word = -height (right-handed axes, +X towards the tool: +Y down on a "
             "front-tool lathe)"),
         Key("infeed", (str,), "flank", "", "radial: X only; flank: along the cutter's straight edge", ("radial", "flank")),
-        Key("first_depth_mm", _NUM, 1.0, "mm", "radial depth of the first pass (constant chip area from there)"),
-        Key("min_depth_mm", _NUM, 0.1, "mm", "smallest radial depth of a pass before the spring passes"),
-        Key("max_depth_mm", _NUM, 2.0, "mm", "deepest single pass the tool allows"),
-        Key("spring_passes", (int,), 2, "", "passes at full depth with no infeed"),
-        Key("clearance_mm", _NUM, 3.0, "mm", "radial clearance of the retract above the tip diameter"),
-        Key("min_run_in_mm", _NUM, 5.0, "mm", "shortest run-in before the thread; longer when the acceleration needs it"),
+        Key("first_depth_mm", _NUM, 1.0, "mm", "radial depth of the first pass (constant chip area from there)", **_pos(100)),
+        Key("min_depth_mm", _NUM, 0.1, "mm", "smallest radial depth of a pass before the spring passes", **_range(0.001, 100)),
+        Key("max_depth_mm", _NUM, 2.0, "mm", "deepest single pass the tool allows", **_pos(100)),
+        Key("spring_passes", (int,), 2, "", "passes at full depth with no infeed", **_range(0, 20)),
+        Key("clearance_mm", _NUM, 3.0, "mm", "radial clearance of the retract above the tip diameter", **_pos(100)),
+        Key("min_run_in_mm", _NUM, 5.0, "mm", "shortest run-in before the thread; longer when the acceleration needs it", **_range(0, 1000)),
     ),
     "hobbing": (
-        Key("cross_angle_min_deg", _NUM, 45.0, "deg", "smallest cross angle the hob head swivels to"),
-        Key("cross_angle_max_deg", _NUM, 135.0, "deg", "largest cross angle the hob head swivels to"),
-        Key("centre_distance_min_mm", _NUM, 20.0, "mm", "smallest hob-to-table centre distance (radial axis)"),
-        Key("centre_distance_max_mm", _NUM, 500.0, "mm", "largest hob-to-table centre distance"),
-        Key("tangential_travel_mm", _NUM, 400.0, "mm", "travel of the hob slide along the hob axis (tangential axis)"),
-        Key("max_hob_rpm", _NUM, 1000.0, "rpm", "hob spindle limit"),
-        Key("max_table_rpm", _NUM, 60.0, "rpm", "table limit"),
-        Key("cutting_speed_m_per_min", _NUM, 40.0, "m/min", "cutting speed at the hob tip diameter"),
-        Key("radial_feed_mm_per_table_rev", _NUM, 0.2, "mm", "radial infeed per table revolution"),
-        Key("tangential_feed_mm_per_table_rev", _NUM, 0.5, "mm", "tangential feed per table revolution (fly cutter)"),
-        Key("infeed_feed_limit_mm_per_min", _NUM, 1000.0, "mm/min", "fastest feed of the radial (X) and tangential (Y) axes"),
-        Key("approach_mm", _NUM, 5.0, "mm", "start centre distance lies this far outside full depth"),
-        Key("generation_table_revs", _NUM, 2.0, "rev", "table revolutions at final depth for full generation"),
+        Key("cross_angle_min_deg", _NUM, 45.0, "deg", "smallest cross angle the hob head swivels to", **_range(0, 180)),
+        Key("cross_angle_max_deg", _NUM, 135.0, "deg", "largest cross angle the hob head swivels to", **_range(0, 180)),
+        Key("centre_distance_min_mm", _NUM, 20.0, "mm", "smallest hob-to-table centre distance (radial axis)", **_range(0, 5000)),
+        Key("centre_distance_max_mm", _NUM, 500.0, "mm", "largest hob-to-table centre distance", **_pos(5000)),
+        Key("tangential_travel_mm", _NUM, 400.0, "mm", "travel of the hob slide along the hob axis (tangential axis)", **_pos(5000)),
+        Key("max_hob_rpm", _NUM, 1000.0, "rpm", "hob spindle limit", **_pos(20000)),
+        Key("max_table_rpm", _NUM, 60.0, "rpm", "table limit", **_pos(2000)),
+        Key("cutting_speed_m_per_min", _NUM, 40.0, "m/min", "cutting speed at the hob tip diameter", **_pos(2000)),
+        Key("radial_feed_mm_per_table_rev", _NUM, 0.2, "mm", "radial infeed per table revolution", **_range(0.0001, 100)),
+        Key("tangential_feed_mm_per_table_rev", _NUM, 0.5, "mm", "tangential feed per table revolution (fly cutter)", **_range(0.0001, 100)),
+        Key("infeed_feed_limit_mm_per_min", _NUM, 1000.0, "mm/min", "fastest feed of the radial (X) and tangential (Y) axes", **_pos(100000)),
+        Key("approach_mm", _NUM, 5.0, "mm", "start centre distance lies this far outside full depth", **_pos(1000)),
+        Key("generation_table_revs", _NUM, 2.0, "rev", "table revolutions at final depth for full generation", **_range(0.0001, 1000)),
         Key("hob_direction", (str,), "cw", "", "hob spindle direction seen from the hob's drive end", ("cw", "ccw")),
-        Key("ratio_word_limit", (int,), 2**31 - 1, "", "largest integer the controller takes in a ratio numerator/denominator"),
+        Key("ratio_word_limit", (int,), 2**31 - 1, "", "largest integer the controller takes in a ratio numerator/denominator", **_range(1, 2**31 - 1)),
         Key("mode", (str,), "radial", "", "infeed of the main job's hobbing program", ("radial", "tangential")),
     ),
     "controller": (
-        Key("machine_id", (int,), 0, "", "identity the controller must report (header.machine_id); 0: the register map's [machine] id; a push to another machine is refused unless forced"),
+        Key("machine_id", (int,), 0, "", "identity the controller must report (header.machine_id); 0: the register map's [machine] id; a push to another machine is refused unless forced", **_range(0, 2**32 - 1)),
         Key("modbus", (str,), "127.0.0.1:502", "", "Modbus TCP HOST:PORT of the controller"),
-        Key("unit_id", (int,), 1, "", "Modbus unit (device) id"),
+        Key("unit_id", (int,), 1, "", "Modbus unit (device) id", **_range(0, 255)),
         Key("word_order", (str,), "big", "", "order of the 16-bit words of a 32-bit value on Modbus", ("big", "little")),
         Key("rtu", (str,), "/dev/ttyUSB0:19200", "", "Modbus RTU serial line DEVICE[:BAUD] of the controller"),
         Key("parity", (str,), "E", "", "Modbus RTU parity: N none, E even (the Modbus serial default), O odd", ("N", "E", "O")),
-        Key("stopbits", (int,), 1, "", "Modbus RTU stop bits (1 or 2)"),
+        Key("stopbits", (int,), 1, "", "Modbus RTU stop bits (1 or 2)", **_range(1, 2)),
         Key("canopen", (str,), "virtual:wormcam", "", "CANopen bus INTERFACE:CHANNEL (python-can)"),
-        Key("node_id", (int,), 5, "", "CANopen node id of the controller"),
-        Key("timeout_s", _NUM, 1.0, "s", "answer timeout of one request"),
-        Key("retries", (int,), 2, "", "extra attempts of a request after a transport error"),
-        Key("commit_timeout_s", _NUM, 5.0, "s", "how long a push waits for the new settings to become active"),
+        Key("node_id", (int,), 5, "", "CANopen node id of the controller", **_range(1, 127)),
+        Key("timeout_s", _NUM, 1.0, "s", "answer timeout of one request", **_pos(600)),
+        Key("retries", (int,), 2, "", "extra attempts of a request after a transport error", **_range(0, 100)),
+        Key("commit_timeout_s", _NUM, 5.0, "s", "how long a push waits for the new settings to become active", **_pos(3600)),
     ),
 }
 
@@ -257,6 +296,10 @@ def _resolve_section(source: str, section: str, table: dict) -> dict:
             value = float(value)
             if not math.isfinite(value):
                 raise ConfigError(f"{source}: [{section}] {key.name}={value!r}: must be finite")
+        if not isinstance(value, (bool, str)):
+            rule = key.check(value)
+            if rule:
+                raise ConfigError(f"{source}: {bound_message(f'{section}.{key.name}', value, rule, key.unit)}")
         out[key.name] = value
     return out
 
@@ -304,12 +347,14 @@ def schema_markdown() -> str:
     """The job-file reference as a Markdown table, generated from :data:`SCHEMA`."""
     lines = []
     for section, keys in SCHEMA.items():
-        lines += [f"**[{section}]**", "", "| key | type | unit | default | meaning |", "|---|---|---|---|---|"]
+        lines += [f"**[{section}]**", "", "| key | type | unit | default | bounds | meaning |",
+                  "|---|---|---|---|---|---|"]
         for k in keys:
             default = ("required" if k.default is REQUIRED else "—" if k.default is None
                        else repr(k.default).lower() if isinstance(k.default, bool) else repr(k.default))
             kind = "/".join(sorted({"number" if t in _NUM else t.__name__ for t in k.kind}))
             doc = k.doc + (f" ({' or '.join(k.choices)})" if k.choices else "")
-            lines.append(f"| `{k.name}` | {kind} | {k.unit or '—'} | {default} | {doc} |")
+            bounds = k.bound_text().removesuffix(f" {k.unit}") if k.unit else k.bound_text()
+            lines.append(f"| `{k.name}` | {kind} | {k.unit or '—'} | {default} | {bounds or '—'} | {doc} |")
         lines.append("")
     return "\n".join(lines)
