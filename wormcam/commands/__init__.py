@@ -12,12 +12,16 @@ def add_job_argument(parser: argparse.ArgumentParser) -> None:
                         help="TOML job file (default: the embedded paper design, m8 z1/z30)")
 
 
-def load_design(job_path):
-    """Load and validate the job at ``job_path`` (None = embedded default)."""
+def load_design(job_path, budget: bool = True):
+    """Load and validate the job at ``job_path`` (None = embedded default), within the resource budget."""
+    from ..budget import check
     from ..design import build_design
     from ..job import load_job
 
-    return build_design(load_job(job_path))
+    design = build_design(load_job(job_path))
+    if budget:
+        check(design)
+    return design
 
 
 def print_json(data) -> None:

@@ -59,7 +59,11 @@ def run(args) -> int:
     from ..errors import ConfigError
     from sim.dryrun.report import format_text
 
-    design = load_design(args.job)
+    from ..budget import check
+
+    design = load_design(args.job, budget=False)
+    spt = math.ceil(args.steps / design.wheel.teeth) if args.steps else None
+    check(design, spt, args.sections, args.steps)
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     report: dict = {"checks_failed": [], "outputs": [], "_shared": {}}
@@ -79,7 +83,6 @@ def run(args) -> int:
         report["_shared"]["programs_read"] = progs
         report["_shared"]["program_texts"] = texts
         sources = ("settings", "programs")
-    spt = math.ceil(args.steps / design.wheel.teeth) if args.steps else None
     dry = dry_run(design, out, report, steps_per_tooth=spt, sections=args.sections, plots=not args.no_plots,
                   study=not args.program, sources=sources)
     folder = out / "dryrun"
