@@ -225,29 +225,39 @@ class Dialect:
         #: 1-based text line of each command read (for messages naming the line)
         self.read_lines: list = []
         for n, line in enumerate(text.splitlines(), 1):
-            if not line.strip() or line.strip() == "%":
-                continue
-            words, comment = split_gcode_line(line, self.comment_open, self.comment_close)
-            if name is None and (comment or "").startswith(self.NAME_PREFIX):
-                name = comment[len(self.NAME_PREFIX):]
-                if not [w for w in words if w[0] != "O"]:
-                    continue
-            if not words:
-                cmds.append(pg.Comment(comment or ""))
-                self.read_lines.append(n)
-                continue
-            call = words[0][0] == "CALL"
-            gs = [] if call else [float(v) for k, v in words if k == "G"]
-            w = {} if call else {k: v for k, v in words if k != "G"}
-            cmd = self.read_block(words, gs, w, comment)
-            if cmd is False:
-                raise PostprocessError(f"{self.name} reader: line {n} {line!r} is not a block wormcam writes")
-            if cmd is not None:
-                cmds.append(cmd)
-                self.read_lines.append(n)
+            try:
+                name = self._read_line(n, line, name, cmds)
+            except (KeyError, ValueError, IndexError, TypeError, ZeroDivisionError) as exc:
+                # a hand-edited block missing a word (G1 X10 without F), a bad number, an open comment
+                what = f"word {exc.args[0]} missing" if isinstance(exc, KeyError) else str(exc)
+                raise PostprocessError(f"{self.name} reader: line {n} {line[:80]!r}: {what}") from None
         if self.rstate["kind"] is None:
             raise PostprocessError(f"{self.name} reader: no preamble, cannot tell a lathe from a hobbing program")
         return pg.Program(self.rstate["kind"], name or "", tuple(cmds))
+
+    def _read_line(self, n: int, line: str, name, cmds: list):
+        """Read text line ``n`` into ``cmds``; returns the program's name (found in its first comment)."""
+        if not line.strip() or line.strip() == "%":
+            return name
+        words, comment = split_gcode_line(line, self.comment_open, self.comment_close)
+        if name is None and (comment or "").startswith(self.NAME_PREFIX):
+            name = comment[len(self.NAME_PREFIX):]
+            if not [w for w in words if w[0] != "O"]:
+                return name
+        if not words:
+            cmds.append(pg.Comment(comment or ""))
+            self.read_lines.append(n)
+            return name
+        call = words[0][0] == "CALL"
+        gs = [] if call else [float(v) for k, v in words if k == "G"]
+        w = {} if call else {k: v for k, v in words if k != "G"}
+        cmd = self.read_block(words, gs, w, comment)
+        if cmd is False:
+            raise PostprocessError(f"{self.name} reader: line {n} {line[:80]!r} is not a block wormcam writes")
+        if cmd is not None:
+            cmds.append(cmd)
+            self.read_lines.append(n)
+        return name
 
     def read_block(self, words, gs, w, comment):
         raise PostprocessError(f"dialect {self.name} has no reader")

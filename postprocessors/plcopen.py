@@ -145,8 +145,16 @@ class PLCopen(Dialect):
             doc = json.loads(text)
         except json.JSONDecodeError as exc:
             raise PostprocessError(f"{self.name} reader: not JSON: {exc}") from None
-        if doc.get("format") != FORMAT:
+        if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+            doc = doc if isinstance(doc, dict) else {}
             raise PostprocessError(f"{self.name} reader: format={doc.get('format')!r}, expected {FORMAT!r}")
+        try:
+            return self._read_doc(doc)
+        except (KeyError, ValueError, TypeError, AttributeError, ZeroDivisionError) as exc:
+            what = f"field {exc.args[0]!r} missing" if isinstance(exc, KeyError) else str(exc)
+            raise PostprocessError(f"{self.name} reader: {what}") from None
+
+    def _read_doc(self, doc: dict) -> pg.Program:
         axis = {v: k for k, v in AXIS_NAMES.items()}
         cmds = []
         # one command per step: the "line" of a command is its 1-based step number

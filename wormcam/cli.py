@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
 import sys
+import warnings
 
 from . import __version__, commands
 from .errors import WormcamError
@@ -36,13 +38,49 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _error(text: str) -> None:
+    # one line, whatever the message holds
+    print(f"wormcam: error: {' '.join(str(text).split())}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; every failure ends here as one line on stderr and an exit code.
+
+    0 done, 1 a check failed, 2 bad input or an error the command names (WormcamError,
+    OSError, undecodable or unparsable input, a budget exceeded), 3 an internal error
+    (set WORMCAM_TRACEBACK=1 to see its traceback), 130 interrupted (Ctrl-C; partial
+    outputs are removed), 141 the reader of stdout went away (quiet).
+    """
     args = build_parser().parse_args(argv)
     try:
-        return int(args._run(args) or 0)
+        with warnings.catch_warnings():
+            # numerical warnings are not messages: every bound a result depends on is checked
+            warnings.simplefilter("ignore")
+            code = int(args._run(args) or 0)
+        sys.stdout.flush()
+        return code
     except WormcamError as exc:
-        print(f"wormcam: error: {exc}", file=sys.stderr)
-        return 2
+        _error(exc)
+    except BrokenPipeError:
+        # the reader (e.g. `| head`) has what it wanted: no message, and no second error at exit
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
+    except KeyboardInterrupt:
+        print("wormcam: interrupted", file=sys.stderr)
+        return 130
+    except UnicodeDecodeError as exc:
+        _error(f"input is not UTF-8 text: byte {exc.object[exc.start:exc.start + 1]!r} at position {exc.start}")
+    except OSError as exc:
+        where = exc.filename if exc.filename is not None else "output"
+        _error(f"{where}: {exc.strerror or exc}")
+    except MemoryError:
+        _error("out of memory (the job's budget did not foresee this: please report it)")
+    except Exception as exc:   # a bug: one line unless asked for the traceback
+        if os.environ.get("WORMCAM_TRACEBACK") == "1":
+            raise
+        _error(f"internal error {type(exc).__name__}: {exc} (please report it; WORMCAM_TRACEBACK=1 shows where)")
+        return 3
+    return 2
 
 
 if __name__ == "__main__":

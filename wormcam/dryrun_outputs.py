@@ -33,9 +33,9 @@ STEPS_STUDY = (8, 12, 16, 24, 32, 48)
 
 
 def _progress(total: int, desc: str):
-    from tqdm import tqdm
+    from .progress import bar
 
-    return tqdm(total=total, desc=desc, file=sys.stderr, disable=not sys.stderr.isatty(), leave=False)
+    return bar(total, desc)
 
 
 def _program_text(out: Path, key: str, dialect: str) -> str | None:

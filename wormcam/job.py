@@ -337,9 +337,11 @@ def load_job(path: str | Path | None = None) -> JobSpec:
         return parse_job(text, f"<embedded {DEFAULT_JOB_NAME}>")
     p = Path(path)
     try:
-        text = p.read_text()
+        text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read job file: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{p}: job file is not UTF-8 text (byte {exc.start})") from None
     return parse_job(text, str(p))
 
 

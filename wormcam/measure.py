@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from . import wheel as wl
+from .budget import MAX_POINTS
 from .errors import ConfigError, GeometryError
 
 REQUIRED_COLUMNS = ("flank", "x_mm", "y_mm", "z_mm")
@@ -88,23 +89,34 @@ def read_measured(path: str | Path) -> dict[str, np.ndarray]:
     """
     p = Path(path)
     try:
-        text = p.read_text()
+        text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read measured points: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{p}: measured points are not UTF-8 text (byte {exc.start})") from None
     reader = csv.DictReader(text.splitlines())
     missing = [c for c in REQUIRED_COLUMNS if c not in (reader.fieldnames or [])]
     if missing:
         raise ConfigError(f"{p}: missing column(s) {', '.join(missing)} (need {', '.join(REQUIRED_COLUMNS)})")
     pts: dict[str, list] = {"left": [], "right": []}
     for line, row in enumerate(reader, start=2):
+        if None in row or any(row[c] is None for c in REQUIRED_COLUMNS):
+            raise ConfigError(f"{p}:{line}: {len([v for v in row.values() if v is not None])} fields: every row "
+                              f"needs the {len(reader.fieldnames)} columns of the header")
         flank = row["flank"].strip().lower()
         if flank not in pts:
             raise ConfigError(f"{p}:{line}: flank={row['flank']!r}: must be left or right")
         try:
-            pts[flank].append([float(row[c]) for c in ("x_mm", "y_mm", "z_mm")])
+            xyz = [float(row[c]) for c in ("x_mm", "y_mm", "z_mm")]
         except ValueError:
             raise ConfigError(f"{p}:{line}: x_mm/y_mm/z_mm must be numbers, got "
                               f"{row['x_mm']!r}, {row['y_mm']!r}, {row['z_mm']!r}") from None
+        if not all(math.isfinite(v) for v in xyz):
+            raise ConfigError(f"{p}:{line}: x_mm/y_mm/z_mm must be finite, got "
+                              f"{row['x_mm']!r}, {row['y_mm']!r}, {row['z_mm']!r}")
+        pts[flank].append(xyz)
+        if line - 1 > MAX_POINTS:
+            raise ConfigError(f"{p}: more than {MAX_POINTS} points (the budget of one measurement)")
     return {k: np.asarray(v, float).reshape(-1, 3) for k, v in pts.items() if v}
 
 

@@ -32,12 +32,32 @@ def _stage(path: str):
 
 
 def run_job(design: SetDesign, outdir: str | Path, stages: tuple[str, ...] = STAGES) -> dict:
-    """Run every stage on ``design``, write ``report.json`` and return the report."""
-    out = Path(outdir)
-    out.mkdir(parents=True, exist_ok=True)
-    report: dict = {"job": design.job.name, "checks_failed": [], "outputs": [], "_shared": {}}
-    for path in stages:
-        _stage(path)(design, out, report)
-    report.pop("_shared")
-    (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    """Run every stage on ``design``, write ``report.json`` and return the report.
+
+    The outputs appear in ``outdir`` all at once (:func:`wormcam.atomic.atomic_folder`),
+    replacing whatever was there.  A stage that raises ends the run: the folder then
+    holds what was written so far and a report with ``"status": "failed"`` and the
+    error, and the error is raised again.  An interrupt leaves ``outdir`` untouched.
+    """
+    from .atomic import atomic_folder
+    from .progress import bar
+
+    report: dict = {"job": design.job.name, "status": "running", "checks_failed": [], "outputs": [], "_shared": {}}
+    failure = None
+    with atomic_folder(outdir) as out, bar(len(stages), "run") as progress:
+        for path in stages:
+            progress.set_description(path.split(":")[1].removeprefix("write_"))
+            try:
+                _stage(path)(design, out, report)
+            except Exception as exc:
+                failure = exc
+                report["error"] = f"{path}: {type(exc).__name__}: {exc}"
+                report["checks_failed"].append(report["error"])
+                break
+            progress.update(1)
+        report.pop("_shared")
+        report["status"] = "failed" if report["checks_failed"] else "passed"
+        (out / "report.json").write_text(json.dumps(report, indent=2, default=str) + "\n")
+    if failure is not None:
+        raise failure
     return report

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..atomic import write_text
+
 
 def add_program_arguments(parser) -> None:
     """``--dialect D`` and ``-o DIR``, as both program commands take them."""
@@ -21,8 +23,9 @@ def write_program(args, design, program, stem: str):
 
     dialect = get_dialect(args.dialect, word_limit=design.job.hobbing.ratio_word_limit)
     text = dialect.render(program)
-    out = Path(args.output)
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{stem}.{dialect.name}.{dialect.extension}"
-    path.write_text(text)
+    path = Path(args.output) / f"{stem}.{dialect.name}.{dialect.extension}"
+    if Path(args.output).exists() and not Path(args.output).is_dir():
+        from ..errors import ConfigError
+        raise ConfigError(f"-o {args.output}: exists and is not a folder")
+    write_text(path, text)
     return path, text, dialect

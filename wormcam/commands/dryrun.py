@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from . import add_job_argument, load_design
+from ._types import int_range
 
 NAME = "dryrun"
 HELP = "dry run: cut the worm, hob thread and wheel virtually from the settings or a program, and measure them"
@@ -19,12 +20,13 @@ def add_arguments(parser) -> None:
     parser.add_argument("--dialect", metavar="D", help="the program's dialect (see `wormcam dialects`)")
     parser.add_argument("--part", choices=("worm", "hob"), default="worm",
                         help="what a lathe program cuts (default: worm)")
-    parser.add_argument("--steps", type=int, metavar="N",
+    parser.add_argument("--steps", type=int_range(1), metavar="N",
                         help="time steps per table revolution of the wheel simulation "
                              "(default: 32 per tooth; more is finer and slower)")
-    parser.add_argument("--sections", type=int, default=3, metavar="K",
+    parser.add_argument("--sections", type=int_range(1, 25), default=3, metavar="K",
                         help="transverse sections of the wheel (default 3: -b/3, mid-plane, +b/3)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars (they show only on a terminal)")
     parser.add_argument("-o", "--output", default="out", metavar="DIR",
                         help="output folder; plots and dryrun.json go into DIR/dryrun (default: out)")
 
@@ -54,26 +56,39 @@ def _in_memory_programs(design) -> tuple[dict, dict]:
     return progs, texts
 
 
+def _read_program(path: str, dialect: str):
+    from postprocessors import get_dialect
+
+    from ..errors import ConfigError
+
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"--program {p}: cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"--program {p}: not UTF-8 text (byte {exc.start})") from None
+    return text, get_dialect(dialect).read(text)
+
+
 def run(args) -> int:
+    from .. import progress
+    from ..atomic import atomic_folder
+    from ..budget import check as check_budget
     from ..dryrun_outputs import dry_run
     from ..errors import ConfigError
     from sim.dryrun.report import format_text
 
-    from ..budget import check
-
+    progress.QUIET = args.quiet
     design = load_design(args.job, budget=False)
     spt = math.ceil(args.steps / design.wheel.teeth) if args.steps else None
-    check(design, spt, args.sections, args.steps)
+    check_budget(design, spt, args.sections, args.steps)
     out = Path(args.output)
-    out.mkdir(parents=True, exist_ok=True)
     report: dict = {"checks_failed": [], "outputs": [], "_shared": {}}
     if args.program:
         if not args.dialect:
             raise ConfigError("--program needs --dialect (see `wormcam dialects`)")
-        from postprocessors import get_dialect
-
-        text = Path(args.program).read_text()
-        prog = get_dialect(args.dialect).read(text)
+        text, prog = _read_program(args.program, args.dialect)
         key = ("lathe-" + args.part) if prog.kind == "lathe" else "hob-" + Path(args.program).stem
         report["_shared"]["programs_read"] = {(key, args.dialect): prog}
         report["_shared"]["program_texts"] = {(key, args.dialect): text}
@@ -83,14 +98,20 @@ def run(args) -> int:
         report["_shared"]["programs_read"] = progs
         report["_shared"]["program_texts"] = texts
         sources = ("settings", "programs")
-    dry = dry_run(design, out, report, steps_per_tooth=spt, sections=args.sections, plots=not args.no_plots,
-                  study=not args.program, sources=sources)
     folder = out / "dryrun"
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / "dryrun.json").write_text(json.dumps({"dry_run": dry, "checks_failed": report["checks_failed"],
-                                                    "outputs": report["outputs"]}, indent=2) + "\n")
+    # DIR/dryrun is replaced as a whole (the rest of DIR, e.g. a run's outputs, is left alone)
+    with atomic_folder(folder) as tmp:
+        dry = dry_run(design, tmp, report, steps_per_tooth=spt, sections=args.sections, plots=not args.no_plots,
+                      study=not args.program, sources=sources)
+        inner = tmp / "dryrun"
+        if inner.is_dir():
+            for f in inner.iterdir():
+                f.rename(tmp / f.name)
+            inner.rmdir()
+        (tmp / "dryrun.json").write_text(json.dumps({"dry_run": dry, "checks_failed": report["checks_failed"],
+                                                     "outputs": report["outputs"]}, indent=2) + "\n")
     print(format_text(dry), end="")
     print(f"wrote {folder}/dryrun.json and {len(report['outputs'])} plot(s)")
-    for check in report["checks_failed"]:
-        print(f"CHECK FAILED: {check}", file=sys.stderr)
+    for failed in report["checks_failed"]:
+        print(f"CHECK FAILED: {failed}", file=sys.stderr)
     return 1 if report["checks_failed"] else 0

@@ -20,19 +20,22 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     from .. import exports as ex
 
+    from ..atomic import atomic_file, atomic_folder
+
     design = load_design(args.job)
     out = Path(args.output)
-    out.mkdir(parents=True, exist_ok=True)
     if args.tooth_only:
         mesh = ex.tooth_mesh(design, n_sections=161, n_flank=96, n_tip=12, n_root=24)
-        ex.write_stl(mesh, out / "wheel-tooth.stl")
+        with atomic_file(out / "wheel-tooth.stl") as tmp:
+            ex.write_stl(mesh, tmp)
         rep = ex.check_watertight(mesh)
         print(f"wrote {out}/wheel-tooth.stl: {mesh.faces.shape[0]} triangles, watertight={rep.ok}")
         return 0 if rep.ok else 1
     from ..wheel_outputs import write_wheel
 
     report: dict = {"checks_failed": [], "outputs": []}
-    write_wheel(design, out, report)
+    with atomic_folder(out) as tmp:
+        write_wheel(design, tmp, report)
     print(f"wrote {len(report['outputs'])} files to {out}/")
     for check in report["checks_failed"]:
         print(f"CHECK FAILED: {check}")

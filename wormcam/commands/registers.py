@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from . import print_json
 
@@ -22,7 +23,12 @@ def run(args) -> int:
 
     m = load_map()
     if args.eds:
-        write_eds(args.eds, m)
+        from ..atomic import atomic_file
+
+        with atomic_file(args.eds, "--eds") as tmp:
+            write_eds(tmp, m)
+            # the EDS names its own file: the final name, not the temporary one
+            tmp.write_text(tmp.read_text().replace(f"FileName={tmp.name}", f"FileName={Path(args.eds).name}"))
         print(f"wrote {args.eds}", file=sys.stderr)
     if args.json:
         print_json(map_json(m))

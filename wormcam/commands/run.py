@@ -12,12 +12,16 @@ HELP = "run the main job: model, settings, programs, push to the simulated contr
 
 def add_arguments(parser) -> None:
     add_job_argument(parser)
-    parser.add_argument("-o", "--output", default="out", metavar="DIR", help="output folder (default: out)")
+    parser.add_argument("-o", "--output", default="out", metavar="DIR",
+                        help="output folder (default: out), replaced as a whole when the run ends")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars (they show only on a terminal)")
 
 
 def run(args) -> int:
+    from .. import progress
     from ..pipeline import run_job
 
+    progress.QUIET = args.quiet
     report = run_job(load_design(args.job), args.output)
     print(f"wrote {len(report['outputs'])} outputs and report.json to {args.output}/")
     if report["checks_failed"]:

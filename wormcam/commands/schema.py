@@ -23,10 +23,17 @@ def run(args) -> int:
     if not args.update:
         print(text, end="")
         return 0
+    from ..atomic import write_text
+
     path = Path(args.update)
-    doc = path.read_text()
+    try:
+        doc = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"--update {path}: cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"--update {path}: not UTF-8 text (byte {exc.start})") from None
     pattern = re.compile(re.escape(BEGIN) + ".*?" + re.escape(END), re.S)
     if not pattern.search(doc):
         raise ConfigError(f"{path}: no {BEGIN.strip()} ... {END} markers to update")
-    path.write_text(pattern.sub(lambda _: BEGIN + text + END, doc))
+    write_text(path, pattern.sub(lambda _: BEGIN + text + END, doc), "--update")
     return 0

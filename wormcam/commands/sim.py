@@ -8,23 +8,25 @@ HELP = ("the simulated controller: `sim serve --modbus HOST:PORT [--rtu DEVICE|p
 
 
 def add_arguments(parser) -> None:
+    from ._types import int_range, nonempty, positive_float, serial_device
+
     sub = parser.add_subparsers(dest="sim_command", metavar="ACTION", required=True)
     p = sub.add_parser("serve", help="serve the register map over Modbus TCP (and RTU, CANopen) until the duration ends")
-    p.add_argument("--modbus", metavar="HOST:PORT",
+    p.add_argument("--modbus", type=nonempty("HOST:PORT"), metavar="HOST:PORT",
                    help="Modbus TCP listen address (default 127.0.0.1:5020 unless --rtu is given; port 0 picks a "
                         "free one); loopback only unless --allow-remote")
     p.add_argument("--no-modbus", action="store_true", help="no Modbus TCP (serve RTU and/or CANopen only)")
-    p.add_argument("--rtu", metavar="DEVICE[:BAUD]",
+    p.add_argument("--rtu", type=serial_device, metavar="DEVICE[:BAUD]",
                    help="also be a Modbus RTU slave on this serial device, e.g. /dev/ttyUSB0:19200; 'pty' makes a "
                         "pseudo-terminal line and prints the path a master opens (parity N)")
     p.add_argument("--parity", choices=("N", "E", "O"), help="RTU parity (default E, the Modbus default; N on a pty)")
     p.add_argument("--stopbits", type=int, choices=(1, 2), default=1, help="RTU stop bits (default 1)")
     p.add_argument("--canopen", metavar="INTERFACE:CHANNEL",
                    help="also serve CANopen, e.g. virtual:wormcam (reachable only from this process) or socketcan:can0")
-    p.add_argument("--node", type=int, default=5, metavar="N", help="CANopen node id (default 5)")
-    p.add_argument("--unit", type=int, default=1, metavar="N",
+    p.add_argument("--node", type=int_range(1, 127), default=5, metavar="N", help="CANopen node id (default 5)")
+    p.add_argument("--unit", type=int_range(0, 255), default=1, metavar="N",
                    help="Modbus unit id (default 1; 0 answers any over TCP; RTU needs 1..247)")
-    p.add_argument("--duration", type=float, default=60.0, metavar="S", help="stop after S seconds (default 60)")
+    p.add_argument("--duration", type=positive_float("s", 86400), default=60.0, metavar="S", help="stop after S seconds (default 60)")
     p.add_argument("--machine-id", type=lambda s: int(s, 0), metavar="ID",
                    help="machine identity to report (default: the map's)")
     p.add_argument("--word-order", choices=("big", "little"), help="word order of the Modbus image")

@@ -5,25 +5,17 @@ from __future__ import annotations
 import sys
 
 from . import add_job_argument, load_design
+from ._types import float_list
 
 NAME = "wheel-grid"
 HELP = "theoretical wheel flank points (both flanks of tooth 0) at every radius x face position"
 
 
-def _floats(text: str) -> list[float]:
-    import argparse
-
-    try:
-        return [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected comma-separated numbers (mm)") from None
-
-
 def add_arguments(parser) -> None:
     add_job_argument(parser)
-    parser.add_argument("--radii", type=_floats, metavar="R1,R2,...",
+    parser.add_argument("--radii", type=float_list(positive=True), metavar="R1,R2,...",
                         help="radii from the wheel axis, mm (default: 5 across the flank)")
-    parser.add_argument("--faces", type=_floats, metavar="Z1,Z2,...",
+    parser.add_argument("--faces", type=float_list(), metavar="Z1,Z2,...",
                         help="face positions z3 from the mid-plane, mm (default: 7 over +-0.4 face width); "
                              "write --faces=-15,0,15 when the first is negative")
     parser.add_argument("--format", choices=("csv", "json"), default="csv")
@@ -33,12 +25,20 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     from .. import exports as ex
     from .. import wheel as wl
+    from ..budget import check_points
 
     design = load_design(args.job)
     radii, faces = ex.default_grid(design)
-    radii = args.radii if args.radii else radii
-    faces = args.faces if args.faces else faces
+    radii = args.radii if args.radii is not None else radii
+    faces = args.faces if args.faces is not None else faces
+    check_points("--radii x --faces", 2 * len(radii) * len(faces))
     grid = wl.flank_grid(design, radii, faces)
     writer = ex.write_grid_csv if args.format == "csv" else ex.write_grid_json
-    writer(grid, args.output if args.output else sys.stdout)
+    if args.output:
+        from ..atomic import atomic_file
+
+        with atomic_file(args.output) as tmp:
+            writer(grid, tmp)
+    else:
+        writer(grid, sys.stdout)
     return 0
