@@ -188,6 +188,9 @@ class Dialect:
     def clean_comment(self, text: str) -> str:
         return "".join(self.comment_replace.get(ch, ch) for ch in text).strip()
 
+    #: word letters the reader takes besides the axes and the letters of :attr:`decimals`
+    read_letters: frozenset = frozenset({"G", "M", "T", "O", "N", "S", "F"})
+
     #: (command class name, field) -> word letter for the non-axis numbers
     field_letters: dict = {}
 
@@ -249,6 +252,12 @@ class Dialect:
             self.read_lines.append(n)
             return name
         call = words[0][0] == "CALL"
+        if not call:
+            allowed = self.read_letters | set(self.decimals) | set(self.axis_letters.values())
+            stray = [f"{k}{v}" for k, v in words if k not in allowed]
+            if stray:
+                raise PostprocessError(f"{self.name} reader: line {n} {line[:80]!r}: word {stray[0]} is not one "
+                                       f"dialect {self.name} writes")
         gs = [] if call else [float(v) for k, v in words if k == "G"]
         w = {} if call else {k: v for k, v in words if k != "G"}
         cmd = self.read_block(words, gs, w, comment)

@@ -49,6 +49,7 @@ class Fanuc(Dialect):
     decimals = {"X": 3, "Y": 3, "Z": 3, "A": 3, "B": 3, "C": 3, "F": 4, "S": 0, "Q": 5, "P": 4}
     supports = frozenset({"y_axis", "start_angle", "gear_coupling", "differential"})
     x_scale = 2
+    read_letters = Dialect.read_letters | {"L", "T"}
     x_convention = "X = 2 x horizontal distance of the tip (diameter programming)"
     field_letters = {("SyncMove", "lead_mm"): "F", ("SyncMove", "start_angle_deg"): "QANGLE",
                      ("SpindleOn", "rpm"): "S", ("Dwell", "seconds"): "PMS",
@@ -84,6 +85,7 @@ class Fanuc(Dialect):
         if (c.follower, c.leader) != ("C", "B"):
             raise PostprocessError(f"GearCouplingOn {c.follower} following {c.leader} cannot be expressed in dialect "
                                    f"{self.name} (G81 couples C to the spindle)")
+        self._check_ratio(c)
         t, l_ = c.ratio.denominator, c.ratio.numerator * hob_direction
         if not T_RANGE[0] <= t <= T_RANGE[1]:
             raise PostprocessError(f"GearCouplingOn ratio={c.ratio}: T={t} outside G81's range {T_RANGE} "

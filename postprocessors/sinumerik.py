@@ -44,6 +44,7 @@ class Sinumerik(Dialect):
     comment_replace = {";": ","}
     supports = frozenset({"y_axis", "start_angle", "gear_coupling", "differential"})
     x_scale = 2
+    read_letters = Dialect.read_letters | {"D", "DIAMON"}
     x_convention = "X = 2 x horizontal distance of the tip (DIAMON)"
     field_letters = {("SyncMove", "lead_mm"): "K", ("SyncMove", "start_angle_deg"): "SF=",
                      ("SpindleOn", "rpm"): "S", ("Dwell", "seconds"): "F", ("Feed", "feed_mm_per_min"): "F",

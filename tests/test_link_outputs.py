@@ -54,9 +54,13 @@ def test_link_stage_in_the_pipeline(paper_design, tmp_path):
 
 
 def test_link_stage_reports_unencodable_settings(tmp_path):
+    from dataclasses import replace
+
     from conftest import design_from
-    # a feed limit over the register's range (100 m/min) cannot be encoded: a failed check, nothing pushed
-    design = design_from({"lathe.z_feed_limit_mm_per_min": 200000.0})
+    # a feed limit over the register's range (100 m/min) cannot be encoded: a failed check, nothing pushed.
+    # The job schema bounds the key to that range, so the value is planted past it, as a bug upstream would.
+    d = design_from()
+    design = replace(d, job=replace(d.job, lathe=replace(d.job.lathe, z_feed_limit_mm_per_min=200000.0)))
     report = {"checks_failed": [], "outputs": [], "_shared": {}}
     write_link(design, tmp_path, report)
     assert any("lathe.z_feed_limit_mm_per_min=200000 mm/min: outside the register range" in c

@@ -111,11 +111,11 @@ def check(design: SetDesign, steps_per_tooth: int | None = None, sections: int =
     job = design.job
     if b.lathe_passes + job.lathe.spring_passes > MAX_PASSES:
         lt = job.lathe
-        key, value = (("lathe.min_depth_mm", lt.min_depth_mm) if b.lathe_passes > 2 * (lt.first_depth_mm / lt.min_depth_mm)
-                      else ("lathe.first_depth_mm", lt.first_depth_mm))
         raise MachineLimitError(bound_message(
-            key, value, f"gives {b.lathe_passes} passes per start plus {lt.spring_passes} spring passes; the budget "
-            f"(the controller's depth table) is {MAX_PASSES}"))
+            "lathe.first_depth_mm", lt.first_depth_mm,
+            f"with lathe.min_depth_mm={lt.min_depth_mm:g} mm gives {b.lathe_passes} passes per start plus "
+            f"{lt.spring_passes} spring passes; the budget (the controller's depth table) is {MAX_PASSES}: "
+            "deepen either"))
     for mode, revs in b.table_revs.items():
         if revs > MAX_TABLE_REVS:
             key, value = ((f"hobbing.{mode}_feed_mm_per_table_rev", getattr(job.hobbing, f"{mode}_feed_mm_per_table_rev"))
