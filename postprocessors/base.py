@@ -49,6 +49,13 @@ class Dialect:
     comment_open, comment_close = "(", ")"
     #: characters a comment cannot carry -> their stand-ins
     comment_replace = {"(": "[", ")": "]"}
+    #: comments carry printable ASCII only (anything else becomes "?"): no controller misreads it
+    comment_ascii = True
+    #: longest comment text, characters: with the longest block wormcam writes (< 100 characters) a
+    #: line stays below the shortest line limit of the dialects (rs274ngc: 255)
+    max_comment = 150
+    #: comment texts a controller acts on (LinuxCNC's MSG, DEBUG, ...): such a text gets a "- " prefix
+    active_comments: tuple = ()
     #: features the dialect has: "start_angle", "gear_coupling", "differential", "y_axis"
     supports: frozenset = frozenset()
     #: largest integer a ratio word takes
@@ -182,11 +189,36 @@ class Dialect:
         self.check_kind(program)
         low = self.lower(program)
         self.state = {"kind": program.kind}
-        return replace(low, name=self.clean_comment(low.name),
+        return replace(low, name=self.clean_name(low.name),
                        commands=tuple(self.quantize_command(c) for c in low))
 
     def clean_comment(self, text: str) -> str:
-        return "".join(self.comment_replace.get(ch, ch) for ch in text).strip()
+        """The dialect's one sanitiser: ``text`` as a comment can carry it, never more than a comment.
+
+        Line breaks and other control characters become spaces (a text never
+        becomes a block), the comment's own delimiters and the block-end
+        characters become stand-ins (:attr:`comment_replace`), anything outside
+        printable ASCII becomes "?" when :attr:`comment_ascii`, runs of spaces
+        become one, the text is cut to :attr:`max_comment` characters, and a
+        text the controller would act on (:attr:`active_comments`) is defused.
+        The result is a fixed point: cleaning it again changes nothing.
+        """
+        out = []
+        for ch in str(text):
+            ch = self.comment_replace.get(ch, ch)
+            if not ch.isprintable() or ch.isspace():
+                ch = " "
+            elif self.comment_ascii and not " " <= ch <= "~":
+                ch = "?"
+            out.append(ch)
+        clean = " ".join("".join(out).split())
+        if self.active_comments and clean.upper().replace(" ", "").startswith(self.active_comments):
+            clean = "- " + clean
+        return clean[:self.max_comment].strip()
+
+    def clean_name(self, name: str) -> str:
+        """The program name as the first comment carries it (what :meth:`read` returns)."""
+        return self.clean_comment(self.NAME_PREFIX + name)[len(self.NAME_PREFIX.rstrip()):].strip()
 
     #: word letters the reader takes besides the axes and the letters of :attr:`decimals`
     read_letters: frozenset = frozenset({"G", "M", "T", "O", "N", "S", "F"})
@@ -243,8 +275,8 @@ class Dialect:
         if not line.strip() or line.strip() == "%":
             return name
         words, comment = split_gcode_line(line, self.comment_open, self.comment_close)
-        if name is None and (comment or "").startswith(self.NAME_PREFIX):
-            name = comment[len(self.NAME_PREFIX):]
+        if name is None and (comment or "").startswith(self.NAME_PREFIX.rstrip()):
+            name = comment[len(self.NAME_PREFIX.rstrip()):].strip()
             if not [w for w in words if w[0] != "O"]:
                 return name
         if not words:
@@ -285,6 +317,8 @@ _CALL = re.compile(r"([A-Z]+)\((.*)\)")
 def split_gcode_line(line: str, comment_open: str, comment_close: str) -> tuple[list, str | None]:
     """(words, comment) of one line: words as (LETTER, text) pairs, or ("CALL", name, args)."""
     line = line.strip()
+    # "; " (Sinumerik) may end a line as ";" when its comment is empty
+    comment_open = comment_open.strip() or comment_open
     comment = None
     if comment_open in line:
         i = line.index(comment_open)

@@ -50,6 +50,8 @@ class Fanuc(Dialect):
     supports = frozenset({"y_axis", "start_angle", "gear_coupling", "differential"})
     x_scale = 2
     read_letters = Dialect.read_letters | {"L", "T"}
+    #: ";" ends a block (EOB) and "%" the tape: neither may appear inside a comment
+    comment_replace = {"(": "[", ")": "]", ";": ",", "%": "?"}
     x_convention = "X = 2 x horizontal distance of the tip (diameter programming)"
     field_letters = {("SyncMove", "lead_mm"): "F", ("SyncMove", "start_angle_deg"): "QANGLE",
                      ("SpindleOn", "rpm"): "S", ("Dwell", "seconds"): "PMS",

@@ -35,6 +35,9 @@ class LinuxCNC(Dialect):
     decimals = {"X": 4, "Y": 4, "Z": 4, "A": 5, "B": 3, "C": 3, "K": 6, "S": 1, "P": 3, "F": 6}
     supports = frozenset({"y_axis", "inverse_time"})
     x_scale = 2
+    #: rs274ngc acts on these comments (messages, logs, probe files): a job text must not start one
+    active_comments = ("MSG,", "DEBUG,", "PRINT,", "LOG,", "LOGOPEN,", "LOGAPPEND,", "LOGCLOSE",
+                       "PROBEOPEN", "PROBECLOSE", "ABORT,")
     x_convention = "X = 2 x horizontal distance of the tip (G7 diameter mode)"
     field_letters = {("SyncMove", "lead_mm"): "K", ("SpindleOn", "rpm"): "S", ("Dwell", "seconds"): "P",
                      ("Feed", "feed_mm_per_min"): "F", ("Feed", "time_s"): "F"}

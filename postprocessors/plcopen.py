@@ -52,6 +52,13 @@ class PLCopen(Dialect):
 
     comment_replace: dict = {}
 
+    def clean_comment(self, text: str) -> str:
+        # a JSON string carries any text exactly: nothing to clean
+        return text
+
+    def clean_name(self, name: str) -> str:
+        return name
+
     def quantize_command(self, cmd):
         # velocities travel per second: the reader multiplies back, which a double may round
         if isinstance(cmd, pg.GearCouplingOn):

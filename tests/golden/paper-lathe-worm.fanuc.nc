@@ -1,9 +1,9 @@
 %
 O0001 (wormcam program: paper m8 z1/z30 worm)
 (wormcam lathe program: worm of design 'paper m8 z1/z30')
-(units: mm, mm per revolution, rpm, deg; Z0 = middle of the thread, +Z away from the chuck)
+(units: mm, mm per revolution, rpm, deg, Z0 = middle of the thread, +Z away from the chuck)
 (thread: 1 start[s], right hand, lead 25.132741 mm, axial pitch 25.132741 mm, blank diameter 96.0000 mm, depth 17.5150 mm)
-(spindle 99 rpm constant, M3 = positive about +Z; Z feed 2488.1 mm/min [limit 5000]; run-in 5.000 mm)
+(spindle 99 rpm constant, M3 = positive about +Z, Z feed 2488.1 mm/min [limit 5000], run-in 5.000 mm)
 (infeed flank, 151 passes per cutter and thread)
 (cutter T1 right-side -> left flank, edge 20.7641 deg, height +10.5500 mm, tip X 28.6013 mm at full depth)
 (cutter T2 left-side -> right flank, edge 20.7641 deg, height -10.5500 mm, tip X 28.6013 mm at full depth)

@@ -1,10 +1,10 @@
 %
 O0001 (wormcam program: paper m8 z1/z30 wheel tangential)
 (wormcam hobbing program: wheel of design 'paper m8 z1/z30', tangential infeed)
-(units: mm, mm/min, deg, rpm, s; X = centre distance, Y = hob along its axis, A = swivel, B = hob, C = table)
+(units: mm, mm/min, deg, rpm, s, X = centre distance, Y = hob along its axis, A = swivel, B = hob, C = table)
 (wheel 41 teeth, hob 2 thread[s] right hand, axial module 4 mm)
 (cross angle 90.000000 deg = swivel +0.000000 deg from 90)
-(table:hob = 2:41 [signed, exact]; hob 265 rpm, table 12.9268 rpm)
+(table:hob = 2:41 [signed, exact], hob 265 rpm, table 12.9268 rpm)
 (differential -0.698729018452 deg of table per mm of Y)
 G17 G21 G40 G49 G80 G90 G94 (mm, deg, X = centre distance)
 G00 X115.000

@@ -1,9 +1,9 @@
 %
 O0001 (wormcam program: paper m8 z1/z30 worm)
 (wormcam lathe program: worm of design 'paper m8 z1/z30')
-(units: mm, mm per revolution, rpm, deg; Z0 = middle of the thread, +Z away from the chuck)
+(units: mm, mm per revolution, rpm, deg, Z0 = middle of the thread, +Z away from the chuck)
 (thread: 2 start[s], right hand, lead 25.132741 mm, axial pitch 12.566371 mm, blank diameter 48.0000 mm, depth 8.8000 mm)
-(spindle 198 rpm constant, M3 = positive about +Z; Z feed 4976.3 mm/min [limit 5000]; run-in 13.757 mm)
+(spindle 198 rpm constant, M3 = positive about +Z, Z feed 4976.3 mm/min [limit 5000], run-in 13.757 mm)
 (infeed flank, 65 passes per cutter and thread)
 (cutter T1 right-side -> left flank, edge 22.8618 deg, height +9.4870 mm, tip X 11.8759 mm at full depth)
 (cutter T2 left-side -> right flank, edge 22.8618 deg, height -9.4870 mm, tip X 11.8759 mm at full depth)
