@@ -32,8 +32,9 @@ from .base import Dialect
 
 PREAMBLE = {
     "lathe": [[("G", 18), ("G", 21), ("G", 40), ("G", 97), ("G", 99), ("#", "lathe, mm, diameter X words, feed per rev")]],
-    "hobbing": [[("G", 17), ("G", 21), ("G", 40), ("G", 49), ("G", 80), ("G", 90), ("G", 94),
-                 ("#", "mm, deg, X = centre distance")]],
+    # a G80 block may hold only O or N words: it cancels any synchronisation left on, alone
+    "hobbing": [[("G", 80)],
+                [("G", 17), ("G", 21), ("G", 40), ("G", 49), ("G", 90), ("G", 94), ("#", "mm, deg, X = centre distance")]],
 }
 #: EGB word ranges (Fanuc 15i/30i manuals)
 T_RANGE = (1, 1000)
@@ -199,7 +200,8 @@ class Fanuc(Dialect):
                 return pg.GearCouplingOn("C", "B", ratio, "Y", p / 90.0 * 360.0 / (math.pi * int(w["T"]) * q))
             return pg.GearCouplingOn("C", "B", ratio)
         if 80 in gs and len(gs) == 1:
-            return pg.GearCouplingOff("C")
+            # before the preamble's G17/G18 it is the preamble's own cancel, not a command
+            return pg.GearCouplingOff("C") if r["kind"] is not None else None
         spindle = "hob" if r["kind"] == "hobbing" else "main"
         m = int(w["M"]) if "M" in w else None
         if "T" in w and not gs:

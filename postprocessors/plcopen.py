@@ -31,6 +31,9 @@ from wormcam.errors import PostprocessError
 from .base import Dialect
 
 FORMAT = "wormcam-plcopen/1"
+#: decimals of a position (mm or deg): 1 nm / 1e-6 deg, far below any axis resolution, and no
+#: binary noise such as 180.92000000000002 in the document
+POSITION_DECIMALS = 6
 AXIS_NAMES = {"x": "X", "y": "Y", "z": "Z", "a": "A", "b": "B", "c": "C"}
 
 
@@ -41,6 +44,8 @@ class PLCopen(Dialect):
     kinds = frozenset({"hobbing"})
     supports = frozenset({"gear_coupling", "differential"})
     word_limit = 32767
+    #: positions carry POSITION_DECIMALS (the JSON numbers are rounded, see :meth:`quantize_command`)
+    decimals = dict.fromkeys("XYZABC", POSITION_DECIMALS)
     ratio_words = "RatioNumerator INT / RatioDenominator UINT"
 
     def check_kind(self, program):
@@ -63,6 +68,8 @@ class PLCopen(Dialect):
         # velocities travel per second: the reader multiplies back, which a double may round
         if isinstance(cmd, pg.GearCouplingOn):
             self._check_ratio(cmd)
+        if isinstance(cmd, (pg.Rapid, pg.Feed)):
+            cmd = replace(cmd, **{ax: round(v, POSITION_DECIMALS) for ax, v in pg.moved_axes(cmd).items()})
         if isinstance(cmd, pg.Feed) and cmd.feed_mm_per_min is not None:
             return replace(cmd, feed_mm_per_min=cmd.feed_mm_per_min / 60.0 * 60.0)
         if isinstance(cmd, pg.SpindleOn):
@@ -98,13 +105,14 @@ class PLCopen(Dialect):
 
     def emit_Rapid(self, c):
         ax, v = self._single_axis(c)
-        return [{"fb": "MC_MoveAbsolute", "Axis": AXIS_NAMES[ax], "Position": v, "Velocity": "rapid"}]
+        return [{"fb": "MC_MoveAbsolute", "Axis": AXIS_NAMES[ax], "Position": round(v, POSITION_DECIMALS),
+                 "Velocity": "rapid"}]
 
     def emit_Feed(self, c):
         if c.time_s is not None:
             raise PostprocessError(f"Feed(time_s={c.time_s:g}) cannot be expressed in dialect {self.name}")
         ax, v = self._single_axis(c)
-        return [{"fb": "MC_MoveAbsolute", "Axis": AXIS_NAMES[ax], "Position": v,
+        return [{"fb": "MC_MoveAbsolute", "Axis": AXIS_NAMES[ax], "Position": round(v, POSITION_DECIMALS),
                  "Velocity": c.feed_mm_per_min / 60.0}]
 
     def emit_SpindleOn(self, c):

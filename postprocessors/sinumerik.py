@@ -28,8 +28,11 @@ from wormcam.rational import best_rational
 from .base import Call, Dialect
 
 PREAMBLE = {
-    "lathe": [[("G", 18), ("G", 71), ("G", 90), ("DIAMON", ""), ("G", 95), ("G", 97),
-               ("#", "lathe, mm, diameter X words, feed per revolution")]],
+    # G95 and G97 are one group (feed type): one block each, G97 (constant speed, feed per
+    # revolution kept) last
+    "lathe": [[("G", 18), ("G", 71), ("G", 90), ("DIAMON", ""), ("G", 95),
+               ("#", "lathe, mm, diameter X words, feed per revolution")],
+              [("G", 97), ("#", "constant spindle speed")]],
     "hobbing": [[("G", 17), ("G", 71), ("G", 90), ("G", 94), ("#", "mm, deg, X = centre distance")]],
 }
 

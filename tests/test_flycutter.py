@@ -91,3 +91,22 @@ def test_pressure_angle_is_the_designs_input_angle(over):
         assert math.degrees(fc.pressure_angle_normal_to_flank_helix(d.hob, side)) == pytest.approx(20.0, abs=1e-10)
         # the blade plane at the tooth middle: within 0.01 deg as above
         assert math.degrees(prof.pressure_angle[side]) == pytest.approx(20.0, abs=0.01)
+
+
+def test_dxf_note_states_the_width_the_drawing_measures(tmp_path, paper_design):
+    """The note's pitch-line width is the one measured on the drawn outline at Y = 0 (issue 10)."""
+    import re
+
+    import ezdxf
+    import shapely
+
+    from wormcam import flycutter as fc
+
+    path = fc.write_dxf(fc.fly_cutter_profile(paper_design), tmp_path / "blade.dxf")
+    msp = ezdxf.readfile(path).modelspace()
+    outline = shapely.Polygon([p[:2] for p in next(iter(msp.query("LWPOLYLINE"))).get_points()])
+    cut = outline.intersection(shapely.LineString([(-100, 0), (100, 0)]))
+    note = next(iter(msp.query("TEXT"))).dxf.text
+    stated = float(re.search(r"width ([\d.]+) mm at the pitch line", note).group(1))
+    # the note carries 4 decimals: 0.05 um of rounding, plus the polyline's chord error at Y = 0
+    assert abs(cut.length - stated) < 1e-4, (cut.length, note)

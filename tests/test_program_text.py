@@ -151,3 +151,43 @@ def test_planted_unsafe_comment_is_caught(plain, tmp_path, monkeypatch):
     monkeypatch.setattr(Dialect, "clean_comment", lambda self, text: text)
     with pytest.raises((AssertionError, PostprocessError)):
         _check_name("evil\nG0 X0 Z0\nM30\n%", plain, tmp_path)
+
+
+# --------------------------------------------------------------- dialect conformance (issue 10)
+SINUMERIK_FEED_GROUP = {93, 94, 95, 96, 97, 931, 961, 962, 971, 972, 973}
+
+
+def test_fanuc_g80_stands_alone(plain):
+    texts, _ = plain
+    for (key, dname), text in texts.items():
+        if dname != "fanuc":
+            continue
+        for line in text.splitlines():
+            words = line.split("(")[0].split()
+            if "G80" in words:
+                assert all(w == "G80" or w[0] in "ON" for w in words), (key, line)
+
+
+def test_sinumerik_has_one_feed_type_code_per_block(plain):
+    import re
+
+    texts, _ = plain
+    for (key, dname), text in texts.items():
+        if dname != "sinumerik":
+            continue
+        for line in text.splitlines():
+            codes = [int(g) for g in re.findall(r"\bG(\d+)\b", line.split(";")[0])]
+            assert len([g for g in codes if g in SINUMERIK_FEED_GROUP]) <= 1, (key, line)
+
+
+def test_plcopen_positions_have_no_float_noise(plain):
+    import json
+
+    texts, _ = plain
+    for (key, dname), text in texts.items():
+        if dname != "plcopen":
+            continue
+        for step in json.loads(text)["steps"]:
+            if "Position" in step:
+                # at most POSITION_DECIMALS digits after the point, as written
+                assert len(repr(step["Position"]).split(".")[-1]) <= 6, (key, step)

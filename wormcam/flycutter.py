@@ -192,6 +192,20 @@ def write_csv(profile: FlyCutterProfile, path: str | Path) -> Path:
     return path
 
 
+def _width_at_height(profile: FlyCutterProfile, h: float) -> float:
+    """Width of the profile at height ``h`` (mm): what the drawing measures along a line Y = h - r_pitch.
+
+    Not ``pitch_w``: that is taken at each flank point's pitch radius, which off the blade's middle
+    lies below the height h (the points' radius exceeds their height), about 3.5 um wider here.
+    """
+    w = {}
+    for side in ("left", "right"):
+        hs, ws = profile.h[side], profile.w[side]
+        order = np.argsort(hs)
+        w[side] = float(np.interp(h, hs[order], ws[order]))
+    return w["right"] - w["left"]
+
+
 def write_dxf(profile: FlyCutterProfile, path: str | Path) -> Path:
     """The blade outline for tool grinding (ezdxf, mm): closed polyline, pitch line, a note.
 
@@ -211,8 +225,9 @@ def write_dxf(profile: FlyCutterProfile, path: str | Path) -> Path:
     half = 0.75 * max(abs(pts[:, 0]).max(), 1.0)
     msp.add_line((-half, 0.0), (half, 0.0), dxfattribs={"layer": "PITCH"})
     note = (f"fly cutter normal section: pressure angle {math.degrees(profile.pressure_angle['left']):.4f}/"
-            f"{math.degrees(profile.pressure_angle['right']):.4f} deg, normal tooth thickness "
-            f"{profile.normal_tooth_thickness:.4f} mm at the pitch line, lead angle "
+            f"{math.degrees(profile.pressure_angle['right']):.4f} deg, width "
+            f"{_width_at_height(profile, profile.r_pitch):.4f} mm at the pitch line (Y=0; "
+            f"s_x*cos(lead angle) = {profile.normal_tooth_thickness:.4f} mm), lead angle "
             f"{math.degrees(profile.lead_angle):.4f} deg")
     msp.add_text(note, height=0.8, dxfattribs={"layer": "NOTES"}).set_placement(
         (-half, pts[:, 1].min() - 3.0))

@@ -5,7 +5,8 @@ O0001 (wormcam program: paper m8 z1/z30 wheel radial)
 (wheel 41 teeth, hob 2 thread[s] right hand, axial module 4 mm)
 (cross angle 90.000000 deg = swivel +0.000000 deg from 90)
 (table:hob = 2:41 [signed, exact], hob 265 rpm, table 12.9268 rpm)
-G17 G21 G40 G49 G80 G90 G94 (mm, deg, X = centre distance)
+G80
+G17 G21 G40 G49 G90 G94 (mm, deg, X = centre distance)
 G00 X115.000
 G00 A0.000
 G00 Y0.000

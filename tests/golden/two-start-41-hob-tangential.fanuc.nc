@@ -6,7 +6,8 @@ O0001 (wormcam program: paper m8 z1/z30 wheel tangential)
 (cross angle 90.000000 deg = swivel +0.000000 deg from 90)
 (table:hob = 2:41 [signed, exact], hob 265 rpm, table 12.9268 rpm)
 (differential -0.698729018452 deg of table per mm of Y)
-G17 G21 G40 G49 G80 G90 G94 (mm, deg, X = centre distance)
+G80
+G17 G21 G40 G49 G90 G94 (mm, deg, X = centre distance)
 G00 X115.000
 G00 A0.000
 G00 Y-41.222
