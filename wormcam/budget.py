@@ -124,6 +124,7 @@ def check(design: SetDesign, steps_per_tooth: int | None = None, sections: int =
             raise MachineLimitError(bound_message(
                 key, value, f"the {mode} hobbing program would turn the table about {revs:.0f} times; "
                 f"the budget is {MAX_TABLE_REVS}", "mm" if key.endswith("_rev") else "rev"))
+    _check_whole_rpm(design)
     if not 1 <= sections <= MAX_SECTIONS:
         raise MachineLimitError(bound_message("--sections", sections, f"must lie in [1, {MAX_SECTIONS}]", ""))
     steps_flag, value = ("--steps", steps_given) if steps_given else ("wheel.teeth", design.wheel.teeth)
@@ -136,6 +137,19 @@ def check(design: SetDesign, steps_per_tooth: int | None = None, sections: int =
             steps_flag, value, f"the dry run would take {b.steps_per_table_rev} time steps x {sections} sections "
             f"= {b.steps_per_table_rev * sections} per run; the budget is {MAX_STEP_SECTIONS}", ""))
     return b
+
+
+def _check_whole_rpm(design: SetDesign) -> None:
+    """The hob turns at whole rpm (rounded down): every limit must leave at least 1 rpm."""
+    hb = design.job.hobbing
+    limits = {"hobbing.cutting_speed_m_per_min": (hb.cutting_speed_m_per_min,
+                                                  hb.cutting_speed_m_per_min * 1000 / (2 * math.pi * design.hob.r_add)),
+              "hobbing.max_hob_rpm": (hb.max_hob_rpm, hb.max_hob_rpm),
+              "hobbing.max_table_rpm": (hb.max_table_rpm, hb.max_table_rpm * design.wheel.teeth / design.hob.threads)}
+    key, (value, rpm) = min(limits.items(), key=lambda kv: kv[1][1])
+    if rpm < 1:
+        raise MachineLimitError(bound_message(key, value, f"leaves the hob {rpm:.3g} rpm, below the 1 rpm the "
+                                              "programs write (whole rpm)", ""))
 
 
 def check_points(name: str, count: int) -> None:

@@ -111,7 +111,7 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         Key("backlash_mm", _NUM, 0.0, "mm", "delta S0: the hob's extra axial tooth thickness; the wheel's teeth come out thinner by it", **_range(0, 10)),
     ),
     "lathe": (
-        Key("max_spindle_rpm", _NUM, 2000.0, "rpm", "spindle speed limit", **_pos(20000)),
+        Key("max_spindle_rpm", _NUM, 2000.0, "rpm", "spindle speed limit (the programs write whole rpm)", **_range(1, 20000)),
         Key("cutting_speed_m_per_min", _NUM, 30.0, "m/min", "cutting speed at the worm's tip diameter for the spindle speed", **_pos(2000)),
         Key("spindle_rpm", _NUM, OPTIONAL, "rpm", "fixed spindle speed; default: from the cutting speed, capped by the limits", **_pos(20000)),
         Key("z_feed_limit_mm_per_min", _NUM, 5000.0, "mm/min", "maximum Z feed; lead x rpm must stay below it", **_pos(100000)),
@@ -136,7 +136,7 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         Key("centre_distance_min_mm", _NUM, 20.0, "mm", "smallest hob-to-table centre distance (radial axis)", **_range(0, 5000)),
         Key("centre_distance_max_mm", _NUM, 500.0, "mm", "largest hob-to-table centre distance", **_pos(5000)),
         Key("tangential_travel_mm", _NUM, 400.0, "mm", "travel of the hob slide along the hob axis (tangential axis)", **_pos(5000)),
-        Key("max_hob_rpm", _NUM, 1000.0, "rpm", "hob spindle limit", **_pos(20000)),
+        Key("max_hob_rpm", _NUM, 1000.0, "rpm", "hob spindle limit (the programs write whole rpm)", **_range(1, 20000)),
         Key("max_table_rpm", _NUM, 60.0, "rpm", "table limit", **_pos(2000)),
         Key("cutting_speed_m_per_min", _NUM, 40.0, "m/min", "cutting speed at the hob tip diameter", **_pos(2000)),
         Key("radial_feed_mm_per_table_rev", _NUM, 0.2, "mm", "radial infeed per table revolution", **_range(0.0001, 100)),
