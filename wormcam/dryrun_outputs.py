@@ -21,7 +21,6 @@ Every failure goes to ``report["checks_failed"]``; plots go to ``out/dryrun/``.
 from __future__ import annotations
 
 import math
-import sys
 import time
 from pathlib import Path
 

@@ -335,14 +335,9 @@ def load_job(path: str | Path | None = None) -> JobSpec:
     if path is None:
         text = resources.files("wormcam.data").joinpath(DEFAULT_JOB_NAME).read_text()
         return parse_job(text, f"<embedded {DEFAULT_JOB_NAME}>")
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{p}: cannot read job file: {exc.strerror}") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{p}: job file is not UTF-8 text (byte {exc.start})") from None
-    return parse_job(text, str(p))
+    from .inputs import read_input
+
+    return parse_job(read_input(path, "job file"), str(Path(path)))
 
 
 def schema_markdown() -> str:

@@ -25,6 +25,7 @@ import numpy as np
 from . import wheel as wl
 from .budget import MAX_POINTS
 from .errors import ConfigError, GeometryError
+from .inputs import read_input
 
 REQUIRED_COLUMNS = ("flank", "x_mm", "y_mm", "z_mm")
 
@@ -88,12 +89,7 @@ def read_measured(path: str | Path) -> dict[str, np.ndarray]:
         Unreadable file, a missing column, a non-numeric value or an unknown flank name.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{p}: cannot read measured points: {exc.strerror}") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{p}: measured points are not UTF-8 text (byte {exc.start})") from None
+    text = read_input(p, "measured points")
     reader = csv.DictReader(text.splitlines())
     missing = [c for c in REQUIRED_COLUMNS if c not in (reader.fieldnames or [])]
     if missing:

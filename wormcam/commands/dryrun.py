@@ -59,15 +59,9 @@ def _in_memory_programs(design) -> tuple[dict, dict]:
 def _read_program(path: str, dialect: str):
     from postprocessors import get_dialect
 
-    from ..errors import ConfigError
+    from ..inputs import read_input
 
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"--program {p}: cannot read: {exc.strerror}") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"--program {p}: not UTF-8 text (byte {exc.start})") from None
+    text = read_input(path, "the --program file")
     return text, get_dialect(dialect).read(text)
 
 

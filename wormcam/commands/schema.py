@@ -25,13 +25,10 @@ def run(args) -> int:
         return 0
     from ..atomic import write_text
 
+    from ..inputs import read_input
+
     path = Path(args.update)
-    try:
-        doc = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"--update {path}: cannot read: {exc.strerror}") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"--update {path}: not UTF-8 text (byte {exc.start})") from None
+    doc = read_input(path, "the --update file")
     pattern = re.compile(re.escape(BEGIN) + ".*?" + re.escape(END), re.S)
     if not pattern.search(doc):
         raise ConfigError(f"{path}: no {BEGIN.strip()} ... {END} markers to update")
