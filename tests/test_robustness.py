@@ -49,13 +49,15 @@ def job(tmp_path):
 # --------------------------------------------------------------- values without physical bounds
 @pytest.mark.parametrize("overrides, fragments", [
     ({"hobbing.generation_table_revs": -2.0}, ["hobbing.generation_table_revs=-2", "[0.0001, 1000]"]),
-    ({"hobbing.max_hob_rpm": -1.0}, ["hobbing.max_hob_rpm=-1", "must be positive"]),
+    ({"hobbing.max_hob_rpm": -1.0}, ["hobbing.max_hob_rpm=-1", "must be at least 1"]),
+    ({"hobbing.max_hob_rpm": 0.5}, ["hobbing.max_hob_rpm=0.5", "[1, 20000] rpm"]),
+    ({"hobbing.max_table_rpm": 0.01}, ["hobbing.max_table_rpm=0.01", "below the 1 rpm"]),
     ({"hobbing.radial_feed_mm_per_table_rev": -0.2}, ["radial_feed_mm_per_table_rev=-0.2"]),
     ({"hobbing.radial_feed_mm_per_table_rev": 0.0}, ["radial_feed_mm_per_table_rev=0 mm"]),
     ({"hobbing.radial_feed_mm_per_table_rev": 1e-9}, ["radial_feed_mm_per_table_rev=1e-09"]),
     ({"hobbing.tangential_feed_mm_per_table_rev": 1e-9}, ["tangential_feed_mm_per_table_rev=1e-09"]),
     ({"lathe.z_feed_limit_mm_per_min": 0.0}, ["lathe.z_feed_limit_mm_per_min=0", "must be positive"]),
-    ({"lathe.max_spindle_rpm": 0.0}, ["lathe.max_spindle_rpm=0", "must be positive"]),
+    ({"lathe.max_spindle_rpm": 0.0}, ["lathe.max_spindle_rpm=0", "must be at least 1"]),
     ({"lathe.spring_passes": -3}, ["lathe.spring_passes=-3", "[0, 20]"]),
     ({"wheel.face_width_mm": 1000.0}, ["wheel.face_width_mm=1000", "71.4107"]),
     # no size limits
