@@ -216,7 +216,8 @@ def test_broken_pipe_is_quiet():
     proc.stdout.close()
     err = proc.stderr.read().decode()
     proc.wait(timeout=TIMEOUT_S)
-    assert err == "" and proc.returncode in (0, 141)
+    # 434 kB of JSON: far more than a pipe buffers, so the write really meets the closed pipe
+    assert err == "" and proc.returncode == 141
 
 
 def test_ctrl_c_during_run_exits_130_and_leaves_no_partial_output(tmp_path):
