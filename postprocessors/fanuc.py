@@ -32,8 +32,9 @@ from .base import Dialect
 
 PREAMBLE = {
     "lathe": [[("G", 18), ("G", 21), ("G", 40), ("G", 97), ("G", 99), ("#", "lathe, mm, diameter X words, feed per rev")]],
-    "hobbing": [[("G", 17), ("G", 21), ("G", 40), ("G", 49), ("G", 80), ("G", 90), ("G", 94),
-                 ("#", "mm, deg, X = centre distance")]],
+    # a G80 block may hold only O or N words: it cancels any synchronisation left on, alone
+    "hobbing": [[("G", 80)],
+                [("G", 17), ("G", 21), ("G", 40), ("G", 49), ("G", 90), ("G", 94), ("#", "mm, deg, X = centre distance")]],
 }
 #: EGB word ranges (Fanuc 15i/30i manuals)
 T_RANGE = (1, 1000)
@@ -49,6 +50,9 @@ class Fanuc(Dialect):
     decimals = {"X": 3, "Y": 3, "Z": 3, "A": 3, "B": 3, "C": 3, "F": 4, "S": 0, "Q": 5, "P": 4}
     supports = frozenset({"y_axis", "start_angle", "gear_coupling", "differential"})
     x_scale = 2
+    read_letters = Dialect.read_letters | {"L", "T"}
+    #: ";" ends a block (EOB) and "%" the tape: neither may appear inside a comment
+    comment_replace = {"(": "[", ")": "]", ";": ",", "%": "?"}
     x_convention = "X = 2 x horizontal distance of the tip (diameter programming)"
     field_letters = {("SyncMove", "lead_mm"): "F", ("SyncMove", "start_angle_deg"): "QANGLE",
                      ("SpindleOn", "rpm"): "S", ("Dwell", "seconds"): "PMS",
@@ -84,7 +88,12 @@ class Fanuc(Dialect):
         if (c.follower, c.leader) != ("C", "B"):
             raise PostprocessError(f"GearCouplingOn {c.follower} following {c.leader} cannot be expressed in dialect "
                                    f"{self.name} (G81 couples C to the spindle)")
-        t, l_ = c.ratio.denominator, c.ratio.numerator * hob_direction
+        self._check_ratio(c)
+        t, threads = c.ratio.denominator, c.ratio.numerator
+        if c.teeth and (c.ratio * c.teeth).denominator == 1:
+            # T is the wheel's teeth and L the hob's threads, unreduced: Q of the differential is per T
+            t, threads = c.teeth, int(c.ratio * c.teeth)
+        l_ = threads * hob_direction
         if not T_RANGE[0] <= t <= T_RANGE[1]:
             raise PostprocessError(f"GearCouplingOn ratio={c.ratio}: T={t} outside G81's range {T_RANGE} "
                                    f"in dialect {self.name}")
@@ -192,10 +201,12 @@ class Fanuc(Dialect):
             ratio = Fraction(int(w["L"]) * r.get("hob_direction", 1), int(w["T"]))
             if "Q" in w:
                 q, p = float(w["Q"]), float(w["P"])
-                return pg.GearCouplingOn("C", "B", ratio, "Y", p / 90.0 * 360.0 / (math.pi * int(w["T"]) * q))
-            return pg.GearCouplingOn("C", "B", ratio)
+                return pg.GearCouplingOn("C", "B", ratio, "Y", p / 90.0 * 360.0 / (math.pi * int(w["T"]) * q),
+                                         teeth=int(w["T"]))
+            return pg.GearCouplingOn("C", "B", ratio, teeth=int(w["T"]))
         if 80 in gs and len(gs) == 1:
-            return pg.GearCouplingOff("C")
+            # before the preamble's G17/G18 it is the preamble's own cancel, not a command
+            return pg.GearCouplingOff("C") if r["kind"] is not None else None
         spindle = "hob" if r["kind"] == "hobbing" else "main"
         m = int(w["M"]) if "M" in w else None
         if "T" in w and not gs:

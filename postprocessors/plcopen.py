@@ -31,6 +31,9 @@ from wormcam.errors import PostprocessError
 from .base import Dialect
 
 FORMAT = "wormcam-plcopen/1"
+#: decimals of a position (mm or deg): 1 nm / 1e-6 deg, far below any axis resolution, and no
+#: binary noise such as 180.92000000000002 in the document
+POSITION_DECIMALS = 6
 AXIS_NAMES = {"x": "X", "y": "Y", "z": "Z", "a": "A", "b": "B", "c": "C"}
 
 
@@ -41,6 +44,8 @@ class PLCopen(Dialect):
     kinds = frozenset({"hobbing"})
     supports = frozenset({"gear_coupling", "differential"})
     word_limit = 32767
+    #: positions carry POSITION_DECIMALS (the JSON numbers are rounded, see :meth:`quantize_command`)
+    decimals = dict.fromkeys("XYZABC", POSITION_DECIMALS)
     ratio_words = "RatioNumerator INT / RatioDenominator UINT"
 
     def check_kind(self, program):
@@ -52,10 +57,19 @@ class PLCopen(Dialect):
 
     comment_replace: dict = {}
 
+    def clean_comment(self, text: str) -> str:
+        # a JSON string carries any text exactly: nothing to clean
+        return text
+
+    def clean_name(self, name: str) -> str:
+        return name
+
     def quantize_command(self, cmd):
         # velocities travel per second: the reader multiplies back, which a double may round
         if isinstance(cmd, pg.GearCouplingOn):
             self._check_ratio(cmd)
+        if isinstance(cmd, (pg.Rapid, pg.Feed)):
+            cmd = replace(cmd, **{ax: round(v, POSITION_DECIMALS) for ax, v in pg.moved_axes(cmd).items()})
         if isinstance(cmd, pg.Feed) and cmd.feed_mm_per_min is not None:
             return replace(cmd, feed_mm_per_min=cmd.feed_mm_per_min / 60.0 * 60.0)
         if isinstance(cmd, pg.SpindleOn):
@@ -91,13 +105,14 @@ class PLCopen(Dialect):
 
     def emit_Rapid(self, c):
         ax, v = self._single_axis(c)
-        return [{"fb": "MC_MoveAbsolute", "Axis": AXIS_NAMES[ax], "Position": v, "Velocity": "rapid"}]
+        return [{"fb": "MC_MoveAbsolute", "Axis": AXIS_NAMES[ax], "Position": round(v, POSITION_DECIMALS),
+                 "Velocity": "rapid"}]
 
     def emit_Feed(self, c):
         if c.time_s is not None:
             raise PostprocessError(f"Feed(time_s={c.time_s:g}) cannot be expressed in dialect {self.name}")
         ax, v = self._single_axis(c)
-        return [{"fb": "MC_MoveAbsolute", "Axis": AXIS_NAMES[ax], "Position": v,
+        return [{"fb": "MC_MoveAbsolute", "Axis": AXIS_NAMES[ax], "Position": round(v, POSITION_DECIMALS),
                  "Velocity": c.feed_mm_per_min / 60.0}]
 
     def emit_SpindleOn(self, c):
@@ -145,8 +160,16 @@ class PLCopen(Dialect):
             doc = json.loads(text)
         except json.JSONDecodeError as exc:
             raise PostprocessError(f"{self.name} reader: not JSON: {exc}") from None
-        if doc.get("format") != FORMAT:
+        if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+            doc = doc if isinstance(doc, dict) else {}
             raise PostprocessError(f"{self.name} reader: format={doc.get('format')!r}, expected {FORMAT!r}")
+        try:
+            return self._read_doc(doc)
+        except (KeyError, ValueError, TypeError, AttributeError, ZeroDivisionError) as exc:
+            what = f"field {exc.args[0]!r} missing" if isinstance(exc, KeyError) else str(exc)
+            raise PostprocessError(f"{self.name} reader: {what}") from None
+
+    def _read_doc(self, doc: dict) -> pg.Program:
         axis = {v: k for k, v in AXIS_NAMES.items()}
         cmds = []
         # one command per step: the "line" of a command is its 1-based step number

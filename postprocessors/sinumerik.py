@@ -28,8 +28,11 @@ from wormcam.rational import best_rational
 from .base import Call, Dialect
 
 PREAMBLE = {
-    "lathe": [[("G", 18), ("G", 71), ("G", 90), ("DIAMON", ""), ("G", 95), ("G", 97),
-               ("#", "lathe, mm, diameter X words, feed per revolution")]],
+    # G95 and G97 are one group (feed type): one block each, G97 (constant speed, feed per
+    # revolution kept) last
+    "lathe": [[("G", 18), ("G", 71), ("G", 90), ("DIAMON", ""), ("G", 95),
+               ("#", "lathe, mm, diameter X words, feed per revolution")],
+              [("G", 97), ("#", "constant spindle speed")]],
     "hobbing": [[("G", 17), ("G", 71), ("G", 90), ("G", 94), ("#", "mm, deg, X = centre distance")]],
 }
 
@@ -44,6 +47,7 @@ class Sinumerik(Dialect):
     comment_replace = {";": ","}
     supports = frozenset({"y_axis", "start_angle", "gear_coupling", "differential"})
     x_scale = 2
+    read_letters = Dialect.read_letters | {"D", "DIAMON"}
     x_convention = "X = 2 x horizontal distance of the tip (DIAMON)"
     field_letters = {("SyncMove", "lead_mm"): "K", ("SyncMove", "start_angle_deg"): "SF=",
                      ("SpindleOn", "rpm"): "S", ("Dwell", "seconds"): "F", ("Feed", "feed_mm_per_min"): "F",

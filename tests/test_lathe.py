@@ -145,7 +145,7 @@ def test_setup_sheet_and_program_agree_on_each_cutters_height(hand, right_side_w
     feed = "towards" if hand == "right" else "away from"
     assert f"feeding {feed} the chuck" in sheet
     prog = lathe_program(s, d)
-    ys = [c.y for c in prog if isinstance(c, pg.Rapid) and c.y is not None]
+    ys = [c.y for c in prog if isinstance(c, pg.Rapid) and c.y]   # the cutter heights (Y0 is the safe position)
     sign = 1 if right_side_where == "ABOVE" else -1
     # T1 right-side, then T2 left-side; the default front tool post has +Y down: above is -Y
     assert ys == [-sign * 10.55, sign * 10.55]

@@ -223,7 +223,7 @@ def test_each_cutter_edge_is_a_generator_of_its_flank(case):
     for cmd in prog:
         if isinstance(cmd, ToolSelect):
             tool = cmd.number
-        elif isinstance(cmd, Rapid) and cmd.y is not None:
+        elif isinstance(cmd, Rapid) and cmd.y:      # the cutter height; Y0 is the safe position
             y_of[tool] = cmd.y
     for number, y in y_of.items():
         t = tools[number]

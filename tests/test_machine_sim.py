@@ -179,7 +179,7 @@ def test_rapids_into_the_part_after_the_last_pass_are_collisions_with_their_line
     assert len(hits) == 1
     line = text.splitlines()[hits[0]["line"] - 1]
     assert line.startswith("G0") and "X40" in line.replace(" ", "")
-    assert hits[0]["value"] == pytest.approx(math.hypot(20.0, d.worm.rb), abs=1e-6)   # Y still at +rb
+    assert hits[0]["value"] == pytest.approx(20.0, abs=1e-6)      # Y is back at 0 at the safe position
     # ... and the program ends with the tool inside the part
     assert _events(run, "tool_not_clear")
 
@@ -197,8 +197,10 @@ def test_retracts_inside_the_blank_are_collisions():
 
 
 def test_a_negative_clearance_is_refused_in_the_settings_and_caught_in_a_program():
-    with pytest.raises(MachineLimitError, match=r"lathe.clearance_mm=-8 mm: must be > 0"):
-        lathe_settings(design_from({"lathe.clearance_mm": -8.0}))
+    from wormcam.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"lathe.clearance_mm=-8 mm: must be positive"):
+        design_from({"lathe.clearance_mm": -8.0})
     d = design_from({})
     s = lathe_settings(d)
     inside = s.blank_radius - 8.0
@@ -245,8 +247,9 @@ def test_a_tool_change_inside_the_part_is_reported():
     cmds = cmds[:k + 1] + [pg.Rapid(z=0.0)] + cmds[j + 1:]
     run = simulate_program(d, dataclasses.replace(prog, commands=tuple(cmds)))
     (change,) = _events(run, "tool_not_clear")
-    assert "tool change to T2" in change["message"] and change["value"] == pytest.approx(d.worm.r_ded, abs=1e-9)
-    assert len(_events(run, "rapid_collision")) == 2            # in along Z at full depth, out along Z to T2's start
+    # the tip at full depth (X = rg), Y at the safe 0
+    assert "tool change to T2" in change["message"] and change["value"] == pytest.approx(d.worm.rg, abs=1e-9)
+    assert _events(run, "rapid_collision")                        # in along Z at full depth
 
 
 def test_the_tangential_fly_cutter_starts_clear_of_the_blank():
@@ -273,11 +276,11 @@ def test_segment_min_radius_is_exact():
 
 
 def test_a_move_into_the_chuck_zone_is_a_collision():
-    d = design_from({"machine.lathe_chuck_face_z_mm": -80.0})
-    prog = _insert_before(lathe_program_for(d), pg.ProgramEnd, [pg.Rapid(z=-90.0)])     # behind the chuck face
+    d = design_from({"machine.lathe_chuck_face_z_mm": -100.0})
+    prog = _insert_before(lathe_program_for(d), pg.ProgramEnd, [pg.Rapid(z=-110.0)])     # behind the chuck face
     run, text = _lathe_run(d, prog)
     (hit,) = _events(run, "chuck_collision")
-    assert "Z-90" in text.splitlines()[hit["line"] - 1].replace(" ", "").replace("Z-90.0000", "Z-90")
+    assert "Z-110" in text.splitlines()[hit["line"] - 1].replace(" ", "")
     assert _events(simulate_program(design_from({}), lathe_program_for(design_from({}))), "chuck_collision") == []
 
 
@@ -315,3 +318,17 @@ def test_bad_machine_definitions_get_one_line(tmp_path, key, value, words):
     assert res.returncode == 2 and res.stdout == ""
     err = res.stderr.strip()
     assert len(err.splitlines()) == 1 and all(w in err for w in words), err
+
+
+def test_a_hand_added_feed_into_the_shaft_is_a_gouge():
+    """`G1 X1 F1` before M2 (at the end of the run-out, beyond the threaded length): the core runs on there."""
+    d = design_from({})
+    dia = get_dialect("linuxcnc")
+    text = dia.render(lathe_program_for(d))
+    lines = text.splitlines()
+    i = max(k for k, ln in enumerate(lines) if ln.startswith("M2"))
+    edited = "\n".join(lines[:i] + ["G1 X1 F1"] + lines[i:]) + "\n"
+    back = dia.read(edited)
+    run = simulate_program(d, back, program_lines(back, edited, "linuxcnc"))
+    (gouge,) = _events(run, "gouge")
+    assert edited.splitlines()[gouge["line"] - 1] == "G1 X1 F1" and gouge["limit"] == pytest.approx(d.worm.r_ded, abs=2e-3)

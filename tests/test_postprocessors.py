@@ -168,7 +168,7 @@ def test_fanuc_lead_and_spindle_words(paper_design):
     text = render(lathe_program_for(paper_design), "fanuc")
     assert text.startswith("%\nO0001 (wormcam program: ")
     assert "G18 G21 G40 G97 G99" in text and "G97 S99 M3" in text
-    assert "G32 Z-79.500 F25.1327" in text
+    assert "G32 Z-87.099 F25.1327" in text
     assert text.rstrip().endswith("M30\n%") or text.rstrip().endswith("%")
 
 

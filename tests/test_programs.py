@@ -31,7 +31,7 @@ def test_lathe_program_structure(paper_design):
     assert all(c.lead_mm == s.lead and c.z == s.z_end for c in syncs)
     tools = [c.number for c in p if isinstance(c, pg.ToolSelect)]
     assert tools == [1, 2]
-    ys = [c.y for c in p if isinstance(c, pg.Rapid) and c.y is not None]
+    ys = [c.y for c in p if isinstance(c, pg.Rapid) and c.y]   # the cutter heights (Y0 is the safe position)
     # right-hand worm, ISO frame (+Y = Z x X): the right-side cutter (T1) at Y = -rb, which is 10.55 mm
     # above centre at the default front tool post (+Y down); the left-side cutter at Y = +rb, below
     assert ys == [c.machine_y for c in s.cutters] == [-10.55, 10.55]
@@ -42,7 +42,7 @@ def test_lathe_program_structure(paper_design):
 
 
 def test_left_hand_and_tool_post_y_words():
-    ys = lambda d: [c.y for c in lathe_program_for(d) if isinstance(c, pg.Rapid) and c.y is not None]  # noqa: E731
+    ys = lambda d: [c.y for c in lathe_program_for(d) if isinstance(c, pg.Rapid) and c.y]  # noqa: E731
     assert ys(design_from({"machine.lathe_tool_post": "rear"})) == [-10.55, 10.55]
     left = design_from({"worm.hand": "left"})
     assert ys(left) == [10.55, -10.55]
@@ -312,3 +312,19 @@ def test_infeed_over_the_axis_feed_limit_names_value_and_limit():
     with pytest.raises(MachineLimitError, match=r"hobbing.radial_feed_mm_per_table_rev=0.2 mm: x table 4.4 rpm = 0.9 "
                                                 r"mm/min exceeds infeed_feed_limit_mm_per_min=0.5"):
         hobbing_settings(design_from({"hobbing.infeed_feed_limit_mm_per_min": 0.5, "hobbing.tangential_feed_mm_per_table_rev": 0.1}))
+
+
+def test_lathe_program_goes_to_the_safe_position_before_each_tool_change_and_the_end():
+    d = design_from({"lathe.tool_change_z_mm": 120.0})
+    s = lathe_settings(d)
+    cmds = [c for c in lathe_program_for(d) if not isinstance(c, pg.Comment)]
+    stops = [i for i, c in enumerate(cmds) if isinstance(c, pg.SpindleOff)]
+    assert len(stops) == 2
+    for i in stops:
+        x, y, z = cmds[i - 3:i]
+        # out first (beyond the retract, so Y can move), then Y back to 0, then the safe Z
+        assert x.x == s.tool_change_x > s.retract_radius and x.y is None and x.z is None
+        assert y.y == 0.0 and z.z == 120.0
+    assert s.tool_change_x == pytest.approx(s.retract_radius + 10.0)
+    with pytest.raises(MachineLimitError, match="lathe.tool_change_x_mm=90"):
+        lathe_settings(design_from({"lathe.tool_change_x_mm": 90.0}))     # inside the retract X102

@@ -21,7 +21,6 @@ Every failure goes to ``report["checks_failed"]``; plots go to ``out/dryrun/``.
 from __future__ import annotations
 
 import math
-import sys
 import time
 from pathlib import Path
 
@@ -33,9 +32,9 @@ STEPS_STUDY = (8, 12, 16, 24, 32, 48)
 
 
 def _progress(total: int, desc: str):
-    from tqdm import tqdm
+    from .progress import bar
 
-    return tqdm(total=total, desc=desc, file=sys.stderr, disable=not sys.stderr.isatty(), leave=False)
+    return bar(total, desc)
 
 
 def _program_text(out: Path, key: str, dialect: str) -> str | None:
@@ -72,8 +71,9 @@ def simulate_program(design: SetDesign, program, lines=None, label: str = "progr
         geom = getattr(design, part)
         length = design.thread_length if part == "worm" else design.thread_length + 2 * geom.axial_pitch
         tools = lathe_tool_table(geom, lathe_settings(design, part) if not job.lathe.has_y_axis else None)
-        run = run_lathe_program(program, design.machine.lathe, tools, Stock(geom.r_add, -length / 2, length / 2),
-                                lines, part=part)
+        # the blank over the threaded length; beyond it the part's core (shaft) at the root radius
+        stock = Stock(geom.r_add, -length / 2, length / 2, core_radius=geom.r_ded)
+        run = run_lathe_program(program, design.machine.lathe, tools, stock, lines, part=part)
         kind, motion = "lathe", run.motion
     else:
         blank = Blank(design.wheel.r_add, design.wheel.face_width)

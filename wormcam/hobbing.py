@@ -96,6 +96,8 @@ class HobbingSettings:
     hob_tip_radius: float
     cross_angle_limits: tuple[float, float]
     centre_distance_limits: tuple[float, float]
+    #: "hob" or "fly_cutter" (:func:`wormcam.tools.hobbing_tool`)
+    tool_kind: str = "hob"
 
     @property
     def machine_signs(self) -> dict:
@@ -194,7 +196,11 @@ def hobbing_settings(design: SetDesign, mode: str | None = None) -> HobbingSetti
     # the hob engages the wheel over the chord of its tip circle through the wheel's tip cylinder; the
     # fly cutter starts and ends that chord plus the approach plus its own half width away
     engagement = 2 * math.sqrt(max(wheel.r_add**2 - (a_final - hob.r_add) ** 2, 0.0))
-    half_travel = engagement / 2 + hb.approach_mm + hobbing_tool(design, "tangential").length / 2
+    tool = hobbing_tool(design, "tangential")
+    if mode == "tangential" and tool.kind == "hob" and not job.machine.hobbing_tangential_hob:
+        raise MachineLimitError("hobbing.tangential_tool='hob': this machine's tangential slide does not feed a "
+                                "whole hob (machine.hobbing_tangential_hob = false); use the fly cutter")
+    half_travel = engagement / 2 + hb.approach_mm + tool.length / 2
     if mode == "tangential" and 2 * half_travel > hb.tangential_travel_mm:
         raise MachineLimitError(bound_message(
             "tangential_travel_mm", hb.tangential_travel_mm,
@@ -219,13 +225,15 @@ def hobbing_settings(design: SetDesign, mode: str | None = None) -> HobbingSetti
         tangential_start=-half_travel, tangential_end=half_travel,
         hob_axial_module=hob.axial_module, hob_tip_radius=hob.r_add,
         cross_angle_limits=(math.radians(hb.cross_angle_min_deg), math.radians(hb.cross_angle_max_deg)),
-        centre_distance_limits=(hb.centre_distance_min_mm, hb.centre_distance_max_mm))
+        centre_distance_limits=(hb.centre_distance_min_mm, hb.centre_distance_max_mm),
+        tool_kind=hobbing_tool(design, mode).kind)
 
 
 def hobbing_summary(s: HobbingSettings) -> dict:
     """JSON-ready summary, units in the key names; the ratio as exact integers."""
     return {
         "mode": s.mode,
+        "tool": s.tool_kind,
         "cross_angle_deg": s.cross_angle_deg,
         "swivel_from_90_deg": s.swivel_from_90_deg,
         "centre_distance_mm": s.centre_distance,

@@ -157,6 +157,23 @@ class LatheSettings:
     x_travel: float
     z_travel: float
     tool_post: str = "front"
+    #: the safe tool-change and end position: X (tip distance from the axis plane, mm), Z (None: stay)
+    tool_change_x: float | None = None
+    tool_change_z: float | None = None
+
+    def pass_start_z(self, cutter: "CutterSetting", p: ThreadPass) -> float:
+        """Z where pass ``p`` of ``cutter`` starts for thread 0 at the index, mm.
+
+        ``z_start + tip_z + tip_z_offset`` (the cutter's axial position and its
+        flank-infeed offset), moved by whole leads (which keep the helix) where
+        those offsets would shorten the run-in below :attr:`run_in`.
+        """
+        z = self.z_start + cutter.tip_z + p.tip_z_offset
+        back = -self.feed_direction          # direction of the run-in side from the thread
+        short = (self.z_start - z) * back
+        if short > 1e-9:
+            z += back * self.lead * math.ceil(short / self.lead - 1e-12)
+        return z
 
     @property
     def feed_direction(self) -> int:
@@ -235,16 +252,16 @@ def lathe_settings(design: SetDesign, part: str = "worm") -> LatheSettings:
     job = design.job
     lt = job.lathe
     machine = (design.machine or machine_definition(job)).lathe
-    if lt.clearance_mm <= 0:
-        raise MachineLimitError(bound_message("lathe.clearance_mm", lt.clearance_mm,
-                                              "must be > 0: a retract at or inside the blank's tip diameter "
-                                              "drags the tool through the thread"))
+
     blank = geom.r_add
     full_depth = geom.r_add - geom.r_ded
     depths = infeed_depths(full_depth, lt.first_depth_mm, lt.min_depth_mm, lt.max_depth_mm)
     rpm = _spindle_rpm(job, blank, geom.lead)
     speed = geom.lead * rpm / 60.0
-    run_in = max(lt.min_run_in_mm, RUN_IN_SAFETY * speed**2 / (2 * lt.z_accel_mm_per_s2))
+    # where a pass starts and stops the cutter's whole profile is in the part (the spindle turns on while Z
+    # stops): its footprint, the edge's axial rise plus the body's width at the root, must stay off the thread
+    reach = geom.u_max * math.sin(geom.alpha) + float(wm.space_width(geom, geom.r_ded))
+    run_in = max(lt.min_run_in_mm, RUN_IN_SAFETY * speed**2 / (2 * lt.z_accel_mm_per_s2), reach)
     length = design.thread_length if part == "worm" else design.thread_length + 2 * geom.axial_pitch
     half = length / 2 + run_in
     z_start, z_end = (half, -half) if geom.hand > 0 else (-half, half)
@@ -255,6 +272,16 @@ def lathe_settings(design: SetDesign, part: str = "worm") -> LatheSettings:
     if 2 * retract > lt.x_travel_mm:
         raise MachineLimitError(bound_message("lathe.x_travel_mm", lt.x_travel_mm,
                                               f"too short: the retract needs X{2 * retract:.3f} (diameter words)"))
+    # the safe position: out past the retract (Y back to 0 there), 10 mm more by default, within the travel
+    tool_change_x = (lt.tool_change_x_mm / 2 if lt.tool_change_x_mm is not None
+                     else min(retract + 10.0, lt.x_travel_mm / 2))
+    if not retract <= tool_change_x <= lt.x_travel_mm / 2:
+        raise MachineLimitError(bound_message("lathe.tool_change_x_mm", 2 * tool_change_x,
+                                              f"must lie between the retract X{2 * retract:.3f} and the X travel "
+                                              f"x_travel_mm={lt.x_travel_mm:g}"))
+    if lt.tool_change_z_mm is not None and abs(lt.tool_change_z_mm) > lt.z_travel_mm / 2:
+        raise MachineLimitError(bound_message("lathe.tool_change_z_mm", lt.tool_change_z_mm,
+                                              f"outside the Z travel +-{lt.z_travel_mm / 2:g}"))
     cutters = []
     for flank in wm.FLANKS:
         sigma = wm.FLANK_SIGN[flank]
@@ -285,7 +312,7 @@ def lathe_settings(design: SetDesign, part: str = "worm") -> LatheSettings:
         start_z_shifts=tuple(float(s) for s in geom.p * 2 * math.pi * k / geom.threads),
         infeed=lt.infeed, has_y_axis=lt.has_y_axis, cutters=tuple(cutters),
         z_feed_limit_mm_per_min=lt.z_feed_limit_mm_per_min, x_travel=lt.x_travel_mm, z_travel=lt.z_travel_mm,
-        tool_post=machine.tool_post)
+        tool_post=machine.tool_post, tool_change_x=tool_change_x, tool_change_z=lt.tool_change_z_mm)
 
 
 def lathe_summary(s: LatheSettings) -> dict:
@@ -308,6 +335,8 @@ def lathe_summary(s: LatheSettings) -> dict:
         "z_end_mm": s.z_end,
         "feed_direction": "-Z (towards the chuck)" if s.feed_direction < 0 else "+Z (away from the chuck)",
         "retract_diameter_mm": 2 * s.retract_radius,
+        "tool_change_x_mm": None if s.tool_change_x is None else 2 * s.tool_change_x,
+        "tool_change_z_mm": s.tool_change_z,
         "start_angles_deg": [math.degrees(a) for a in s.start_angles],
         "start_z_shifts_mm": list(s.start_z_shifts),
         "infeed": s.infeed,

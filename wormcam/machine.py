@@ -193,8 +193,6 @@ def machine_definition(spec) -> MachineDefinition:
                          y_direction=auto_y if m.lathe_y_direction == "auto" else m.lathe_y_direction,
                          has_y_axis=spec.lathe.has_y_axis, spindle_index=m.lathe_spindle_index,
                          chuck_face_z=m.lathe_chuck_face_z_mm, chuck_radius=m.lathe_chuck_radius_mm)
-    if m.lathe_chuck_radius_mm <= 0:
-        raise ConfigError(f"machine.lathe_chuck_radius_mm={m.lathe_chuck_radius_mm:g} mm: must be > 0")
     lathe.frame  # noqa: B018 - refuses a left-handed triple now, naming the key
     if m.hobbing_x_direction not in HORIZONTAL:
         raise ConfigError(f"machine.hobbing_x_direction={m.hobbing_x_direction!r}: the radial axis is horizontal "

@@ -136,6 +136,9 @@ class GearCouplingOn:
     ratio: Fraction
     leader2: str | None = None
     ratio2: float | None = None
+    #: the gear's tooth count when ``ratio`` is threads:teeth (z1/z2 reduces: 2/40 is 1/20); a dialect whose
+    #: words are teeth and threads (Fanuc's G81 T L) writes them unreduced.  Not part of the motion.
+    teeth: int | None = field(default=None, compare=False)
 
 
 @dataclass(frozen=True)

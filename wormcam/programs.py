@@ -47,14 +47,8 @@ from .tools import TOOL_NUMBERS
 
 
 def pass_start_z(s: LatheSettings, cutter, p) -> float:
-    """Z where a pass of ``cutter`` starts for thread 0 at the index, mm (see the module docstring)."""
-    z = s.z_start + cutter.tip_z + p.tip_z_offset
-    back = -s.feed_direction          # direction of the run-in side from the thread
-    # whole leads keep the helix; add them until the run-in is at least the planned one
-    short = (s.z_start - z) * back
-    if short > 1e-9:
-        z += back * s.lead * math.ceil(short / s.lead - 1e-12)
-    return z
+    """Z where a pass of ``cutter`` starts for thread 0 at the index, mm (:meth:`LatheSettings.pass_start_z`)."""
+    return s.pass_start_z(cutter, p)
 
 
 def _check_lathe(s: LatheSettings, design: SetDesign | None) -> None:
@@ -74,6 +68,17 @@ def _check_lathe(s: LatheSettings, design: SetDesign | None) -> None:
     if 2 * s.retract_radius > s.x_travel:
         raise MachineLimitError(bound_message("lathe.x_travel_mm", s.x_travel,
                                               f"too short: the retract needs X{2 * s.retract_radius:.3f}"))
+
+
+def _safe_position(s: LatheSettings) -> list:
+    """Out to the safe tool-change X, Y back to 0 there (outside the blank), then the safe Z if one is set."""
+    x = s.tool_change_x if s.tool_change_x is not None else s.retract_radius
+    out = [pg.Comment("safe position for the tool change / the end"), pg.Rapid(x=x)]
+    if s.has_y_axis:
+        out.append(pg.Rapid(y=0.0))
+    if s.tool_change_z is not None:
+        out.append(pg.Rapid(z=s.tool_change_z))
+    return out
 
 
 def lathe_program(settings: LatheSettings, design: SetDesign | None = None) -> pg.Program:
@@ -146,6 +151,7 @@ def lathe_program(settings: LatheSettings, design: SetDesign | None = None) -> p
                     pg.SyncMove(z=s.z_end, lead_mm=s.lead, start_angle_deg=angle),
                     pg.Rapid(x=s.retract_radius),
                 ]
+        cmds += _safe_position(s)
         cmds.append(pg.SpindleOff("main"))
     cmds.append(pg.ProgramEnd())
     return pg.Program("lathe", f"{s.design_name} {s.part}", tuple(cmds))
@@ -188,7 +194,8 @@ def hobbing_program(settings: HobbingSettings, design: SetDesign | None = None) 
     ratio = Fraction(s.c_per_b)
     diff_deg = s.c_deg_per_mm_y
     cmds: list = [
-        pg.Comment(f"wormcam hobbing program: wheel of design '{s.design_name}', {s.mode} infeed"),
+        pg.Comment(f"wormcam hobbing program: wheel of design '{s.design_name}', {s.mode} infeed, "
+                   f"tool: {s.tool_kind.replace('_', ' ')}"),
         pg.Comment("units: mm, mm/min, deg, rpm, s; X = centre distance, Y = hob along its axis, "
                    "A = swivel, B = hob, C = table"),
         pg.Comment(f"wheel {s.wheel_teeth} teeth, hob {s.hob_threads} thread(s) {s.hand} hand, "
@@ -207,7 +214,7 @@ def hobbing_program(settings: HobbingSettings, design: SetDesign | None = None) 
         cmds += [
             pg.Rapid(y=0.0),
             pg.SpindleOn(s.b_direction, s.hob_rpm, "hob"),
-            pg.GearCouplingOn("C", "B", ratio),
+            pg.GearCouplingOn("C", "B", ratio, teeth=s.wheel_teeth),
             pg.Comment(f"radial infeed {s.radial_feed_mm_per_table_rev:g} mm per table revolution"),
             pg.Feed(x=s.centre_distance, feed_mm_per_min=s.infeed_mm_per_min),
             pg.Comment(f"generation: {s.dwell_table_revs:g} table revolutions at full depth"),
@@ -219,7 +226,7 @@ def hobbing_program(settings: HobbingSettings, design: SetDesign | None = None) 
             pg.Rapid(y=s.tangential_start),
             pg.Rapid(x=s.centre_distance),
             pg.SpindleOn(s.b_direction, s.hob_rpm, "hob"),
-            pg.GearCouplingOn("C", "B", ratio, "Y", diff_deg),
+            pg.GearCouplingOn("C", "B", ratio, "Y", diff_deg, teeth=s.wheel_teeth),
             pg.Comment(f"tangential feed {s.tangential_feed_mm_per_table_rev:g} mm per table revolution"),
             pg.Feed(y=s.tangential_end, feed_mm_per_min=s.tangential_feed_mm_per_table_rev * s.table_rpm),
             pg.Comment(f"generation: {s.dwell_table_revs:g} table revolutions"),

@@ -110,8 +110,8 @@ class HobbingTool:
 
 
 def hobbing_tool(design, mode: str) -> HobbingTool:
-    """The tool the hobbing program of ``mode`` uses: the hob for radial, the fly cutter for tangential feed."""
+    """The tool the hobbing program of ``mode`` uses: the hob for radial feed, ``hobbing.tangential_tool`` for tangential."""
     hob = design.hob
-    if mode == "tangential":
+    if mode == "tangential" and design.job.hobbing.tangential_tool == "fly_cutter":
         return HobbingTool("fly_cutter", hob, hob.axial_pitch - float(wm.space_width(hob, hob.r_ded)))
     return HobbingTool("hob", hob, design.thread_length + 2 * hob.axial_pitch)

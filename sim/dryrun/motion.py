@@ -140,6 +140,8 @@ class WormMotion:
     z_ref: float = 0.0
     spindle_rpm: float | None = None
     tool_side: int = -1
+    #: (z_lo, z_hi) of the threaded length, machine Z (mm): only what lies inside it is the thread
+    thread_span: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -258,8 +260,9 @@ def worm_motion_from_settings(settings, geom: wm.ThreadGeometry, use_start_angle
     Every pass of every cutter is run once per thread start: with
     ``use_start_angles`` at the start angle, else at spindle angle 0 with the
     start Z shifted by ``settings.start_z_shifts``.  The tip starts at
-    ``z_start + tip_z + tip_z_offset`` (the cutter's tip position relative to
-    the space centre, see :class:`wormcam.lathe.CutterSetting`).
+    :meth:`wormcam.lathe.LatheSettings.pass_start_z` (the cutter's tip position
+    relative to the space centre, see :class:`wormcam.lathe.CutterSetting`,
+    moved by whole leads where the run-in would be short) and ends at ``z_end``.
     """
     p = -settings.feed_direction * settings.lead / (2 * math.pi)
     cutters = tuple(cutter_for(geom, c.flank, c.model_y, c.name) for c in settings.cutters)
@@ -268,11 +271,12 @@ def worm_motion_from_settings(settings, geom: wm.ThreadGeometry, use_start_angle
         a, s = (angle, 0.0) if use_start_angles else (0.0, shift)
         for i, c in enumerate(settings.cutters):
             for ps in c.passes:
-                dz = c.tip_z + ps.tip_z_offset + s
-                passes.append(SyncPass(i, ps.tip_x, settings.z_start + dz, settings.z_end + dz, a, p, k))
+                # where the settings start the pass (whole leads keep the run-in), to the planned end
+                passes.append(SyncPass(i, ps.tip_x, settings.pass_start_z(c, ps) + s, settings.z_end + s, a, p, k))
     return WormMotion(part=settings.part, blank_radius=settings.blank_radius, cutters=cutters,
                       passes=tuple(passes), source="settings", z_ref=settings.z_start,
-                      spindle_rpm=settings.spindle_rpm)
+                      spindle_rpm=settings.spindle_rpm,
+                      thread_span=(-settings.thread_length / 2, settings.thread_length / 2))
 
 
 def wheel_motion_from_settings(settings, hob: wm.ThreadGeometry) -> HobMotion:

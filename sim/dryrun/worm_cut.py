@@ -67,6 +67,7 @@ class WormSection:
     material: object
     space: object
     window: tuple[float, float]
+    span: tuple[float, float] = (-math.inf, math.inf)
 
 
 def cutter_outline(cutter, tip_x, x_top: float, n_edge: int) -> np.ndarray:
@@ -201,7 +202,8 @@ def simulate_section(motion: WormMotion, geom: wm.ThreadGeometry, angle: float =
         cut = shapely.Polygon()
     blank = shapely.box(0.5 * geom.r_ded, window[0], motion.blank_radius, window[1])
     return WormSection(angle=angle, material=shapely.difference(blank, cut),
-                       space=shapely.intersection(blank, cut), window=window)
+                       space=shapely.intersection(blank, cut), window=window,
+                       span=motion.thread_span or (-math.inf, math.inf))
 
 
 def _intervals(space, radii: np.ndarray, window) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -242,6 +244,9 @@ def measure_section(section: WormSection, geom: wm.ThreadGeometry, n_radii: int 
     ir, z_lo, z_hi = _intervals(section.space, radii, section.window)
     # spaces cut off by the window's ends are not spaces
     whole = (z_lo > section.window[0] + 1e-9) & (z_hi < section.window[1] - 1e-9)
+    cut_at_pitch = bool(np.any(whole & (ir == int(np.argmin(np.abs(radii - geom.r_pitch))))))
+    # ... and what lies beyond the threaded length is not the thread (the passes start and stop there)
+    whole &= (z_lo >= section.span[0]) & (z_hi <= section.span[1])
     ir, z_lo, z_hi = ir[whole], z_lo[whole], z_hi[whole]
     ref_hi = wm.axial_profile(geom, "left", radii)
     ref_lo = wm.axial_profile(geom, "right", radii)
@@ -252,6 +257,12 @@ def measure_section(section: WormSection, geom: wm.ThreadGeometry, n_radii: int 
     # phase: circular mean (period = axial pitch) of the space centres at the pitch radius
     i_pitch = int(np.argmin(np.abs(radii - geom.r_pitch)))
     centres = 0.5 * (z_lo + z_hi)[ir == i_pitch]
+    if centres.size == 0 and cut_at_pitch:
+        # spaces were cut, but none lies whole within the threaded length in this half-plane (a thread
+        # about one lead long): nothing here to measure, the other half-planes measure it
+        return {"max_deviation_um": 0.0, "measurable": False, "phase_mm": None, "spaces": [], "missing": [],
+                "angle_deg": math.degrees(section.angle), "z_centre_mm": z_centre,
+                "note": "no whole thread space within the threaded length at the pitch radius"}
     if centres.size == 0:
         return {"max_deviation_um": math.inf, "phase_mm": None, "spaces": [], "missing": list(range(geom.threads)),
                 "error": "no thread space was cut at the pitch radius"}
@@ -275,6 +286,11 @@ def measure_section(section: WormSection, geom: wm.ThreadGeometry, n_radii: int 
         found[ir[near]] = True
         dev_left = (hi - (s + ref_hi)) * cos_n
         dev_right = ((s + ref_lo) - lo) * cos_n
+        # only the thread is measured: beyond the threaded length the passes start and stop
+        span_lo, span_hi = section.span
+        measurable = (s + ref_lo >= span_lo) & (s + ref_hi <= span_hi)
+        if not measurable.any():
+            continue
         # the root under each flank's foot, a tenth of the root space inside it: each cutter's
         # tip makes the root next to its own flank
         w_root = float(wm.space_width(geom, geom.r_ded))
@@ -283,11 +299,13 @@ def measure_section(section: WormSection, geom: wm.ThreadGeometry, n_radii: int 
         probes = shapely.linestrings(np.stack([np.stack([np.full(2, 0.5 * geom.r_ded), feet], -1),
                                                np.stack([np.full(2, geom.r_add), feet], -1)], axis=1))
         root_lr = shapely.bounds(shapely.intersection(probes, section.space))[:, 0]
+        feet_inside = (feet >= span_lo) & (feet <= span_hi)
         root = np.array([np.nanmin(root_lr) if not np.isnan(root_lr).all() else np.nan])
         w_sim = hi[i_pitch] - lo[i_pitch]
         w_ref = float(wm.space_width(geom, radii[i_pitch]))
         profile["slots"].append({"z": float(s), "left": dev_left * 1e3, "right": dev_right * 1e3,
                                  "ref_left": s + ref_hi, "ref_right": s + ref_lo})
+        found &= measurable
         if not found.any():
             missing.append(k)
             dev = float(wm.space_width(geom, geom.r_pitch)) * 1e3
@@ -296,23 +314,24 @@ def measure_section(section: WormSection, geom: wm.ThreadGeometry, n_radii: int 
             worst = max(worst, dev)
             continue
         # a radius where the flank is missing counts as the whole space width
-        miss = ~found
-        dl = np.where(miss, np.inf, dev_left)
-        dr = np.where(miss, np.inf, dev_right)
+        miss = ~found & measurable
+        dl = np.where(miss, np.inf, np.where(measurable, dev_left, 0.0))
+        dr = np.where(miss, np.inf, np.where(measurable, dev_right, 0.0))
         entry = {
             "slot": k, "z_mm": float(s), "cut": True,
             "left_flank": {"cutter": wm.CUTTER_OF_FLANK["left"], "max_deviation_um": float(np.max(np.abs(dl))) * 1e3,
-                           "mean_deviation_um": float(np.nanmean(np.where(miss, np.nan, dev_left))) * 1e3,
+                           "mean_deviation_um": float(np.nanmean(np.where(found, dev_left, np.nan))) * 1e3,
                            "root_radius_mm": _num(root_lr[0])},
             "right_flank": {"cutter": wm.CUTTER_OF_FLANK["right"], "max_deviation_um": float(np.max(np.abs(dr))) * 1e3,
-                            "mean_deviation_um": float(np.nanmean(np.where(miss, np.nan, dev_right))) * 1e3,
+                            "mean_deviation_um": float(np.nanmean(np.where(found, dev_right, np.nan))) * 1e3,
                             "root_radius_mm": _num(root_lr[1])},
             "space_width_at_pitch_mm": float(w_sim), "space_width_at_pitch_ref_mm": w_ref,
             "root_radius_mm": float(root[0]) if not np.isnan(root[0]) else None,
             "root_radius_ref_mm": geom.r_ded,
         }
         root_dev = np.abs(root_lr - geom.r_ded) * 1e3
-        entry["root_deviation_um"] = float(np.max(np.where(np.isnan(root_dev), np.inf, root_dev)))
+        root_dev = np.where(feet_inside, np.where(np.isnan(root_dev), np.inf, root_dev), 0.0)
+        entry["root_deviation_um"] = float(np.max(root_dev))
         dev = max(entry["left_flank"]["max_deviation_um"], entry["right_flank"]["max_deviation_um"],
                   entry["root_deviation_um"])
         entry["max_deviation_um"] = dev
@@ -388,6 +407,8 @@ def dry_run_worm(motion: WormMotion, geom: wm.ThreadGeometry, angles=(math.pi, 0
     else:
         common, results, spread = None, own, None
     worst = max(r["max_deviation_um"] for r in results)
+    if all(r.get("measurable") is False for r in results):
+        worst = math.inf          # a dry run that measured nothing has not passed
     return {"part": motion.part, "source": motion.source, "edge_samples": n_edge, "phase_mm": common,
             "phase_spread_um": spread, "sections": results, "max_deviation_um": worst,
             "tolerance_um": tolerance_mm * 1e3, "passed": bool(worst <= tolerance_mm * 1e3),

@@ -29,15 +29,39 @@ from sim.dryrun.motion import SyncPass, WormMotion, mounted
 
 #: a tip closer than this to the stock's surface (mm) counts as touching it
 TOUCH_MM = 1e-6
+#: the tip plunges to the root radius in the run-in, where the core begins; its words are rounded
+#: (0.1 um on the diameter), so the core counts as touched only this far inside the root (mm)
+CORE_TOUCH_MM = 1e-3
 
 
 @dataclass(frozen=True)
 class Stock:
-    """The blank before cutting: a cylinder of ``radius`` over ``z_lo`` <= Z <= ``z_hi`` (machine Z, mm)."""
+    """The blank before cutting: a cylinder of ``radius`` over ``z_lo`` <= Z <= ``z_hi`` (machine Z, mm).
+
+    ``core_radius`` (mm, 0 = none): the part's core, which runs on beyond the
+    threaded length (the shaft).  The run-in and run-out zones are free of
+    material down to it, no further: a move inside it anywhere hits the part.
+    """
 
     radius: float
     z_lo: float
     z_hi: float
+    core_radius: float = 0.0
+
+    @property
+    def core(self) -> "Stock":
+        return Stock(self.core_radius, -math.inf, math.inf)
+
+    def depth_inside(self, p0, p1) -> tuple[float, float]:
+        """(closest radius, the radius it may not go under) of the segment p0 -> p1 against blank and core, mm.
+
+        The core's radius is given less :data:`CORE_TOUCH_MM`, and the one of the
+        two the segment enters deeper is returned.
+        """
+        blank = segment_min_radius(p0, p1, self)
+        core_limit = self.core_radius - CORE_TOUCH_MM + TOUCH_MM
+        core = segment_min_radius(p0, p1, self.core) if self.core_radius > 0 else math.inf
+        return (blank, self.radius) if blank - self.radius < core - core_limit else (core, core_limit)
 
 
 @dataclass(frozen=True)
@@ -112,11 +136,13 @@ def run_lathe_program(program, machine: LatheMachine, tools: dict, stock: Stock,
         nonlocal checked
         checked += 1
         p = here()
-        if p is not None and segment_min_radius(p, p, stock) < stock.radius - TOUCH_MM:
-            r = math.hypot(p[0], p[1])
-            events.append(_event("tool_not_clear", line, r, stock.radius,
-                                 f"{what} with the tip at radius {r:.4f} mm, Z{p[2]:+.4f}: inside the stock "
-                                 f"(radius {stock.radius:.4f} mm over Z {stock.z_lo:+.3f}..{stock.z_hi:+.3f})"))
+        if p is None:
+            return
+        r, limit = stock.depth_inside(p, p)
+        if r < limit - TOUCH_MM:
+            events.append(_event("tool_not_clear", line, r, limit,
+                                 f"{what} with the tip at radius {r:.4f} mm, Z{p[2]:+.4f}: inside the part "
+                                 f"(radius {limit:.4f} mm there)"))
 
     for cmd, line in zip(program.commands, lines):
         if isinstance(cmd, pg.ToolSelect):
@@ -167,15 +193,15 @@ def run_lathe_program(program, machine: LatheMachine, tools: dict, stock: Stock,
             events.append(_event("chuck_collision", line, r_chuck, machine.chuck_radius,
                                  f"move to X{end[0]:.4f} Z{end[2]:+.4f} enters the chuck zone (Z <= "
                                  f"{machine.chuck_face_z:+.3f} within {machine.chuck_radius:g} mm of the axis)"))
-        r_min = segment_min_radius(start, end, stock)
-        if r_min < stock.radius - TOUCH_MM:
+        r_min, limit = stock.depth_inside(start, end)
+        if r_min < limit - TOUCH_MM:
             kind = "rapid_collision" if isinstance(cmd, pg.Rapid) else "gouge"
             what = "rapid" if kind == "rapid_collision" else "feed outside a synchronised pass"
-            events.append(_event(kind, line, r_min, stock.radius,
+            events.append(_event(kind, line, r_min, limit,
                                  f"{what} from X{start[0]:.4f} Y{start[1]:.4f} Z{start[2]:+.4f} to "
                                  f"X{end[0]:.4f} Y{end[1]:.4f} Z{end[2]:+.4f} comes within {r_min:.4f} mm of the "
-                                 f"axis: inside the stock (radius {stock.radius:.4f} mm)"))
+                                 f"axis: inside the part (radius {limit:.4f} mm there)"))
     ordered = tuple(c for _, c in sorted(cutters.values(), key=lambda t: t[0]))
     motion = WormMotion(part=part, blank_radius=stock.radius, cutters=ordered, passes=tuple(passes),
-                        source="machine", spindle_rpm=rpm, tool_side=+1)
+                        source="machine", spindle_rpm=rpm, tool_side=+1, thread_span=(stock.z_lo, stock.z_hi))
     return LatheRun(motion=motion, events=tuple(events), moves_checked=checked)

@@ -23,10 +23,14 @@ def run(args) -> int:
     if not args.update:
         print(text, end="")
         return 0
+    from ..atomic import write_text
+
+    from ..inputs import read_input
+
     path = Path(args.update)
-    doc = path.read_text()
+    doc = read_input(path, "the --update file")
     pattern = re.compile(re.escape(BEGIN) + ".*?" + re.escape(END), re.S)
     if not pattern.search(doc):
         raise ConfigError(f"{path}: no {BEGIN.strip()} ... {END} markers to update")
-    path.write_text(pattern.sub(lambda _: BEGIN + text + END, doc))
+    write_text(path, pattern.sub(lambda _: BEGIN + text + END, doc), "--update")
     return 0
