@@ -410,3 +410,35 @@ def test_written_lathe_program_puts_each_tip_on_its_flank_helix(dialect, over):
     for flank in ("left", "right"):
         k = np.unique(np.round((np.array(offsets[flank]) - allv[0]) / g.axial_pitch).astype(int) % g.threads)
         assert len(k) == g.threads, flank
+
+
+def test_fanuc_writes_teeth_and_threads_unreduced():
+    """40 teeth, 2 starts: G81 T40 L-2, not T20 L-1 (which would double Q and refuse valid designs)."""
+    over = {**REFERENCE_OVERRIDES["two-start-41"], "wheel.teeth": 40, "wheel.pitch_diameter_mm": 160.0,
+            "wheel.addendum_diameter_mm": 168.0, "wheel.dedendum_diameter_mm": 150.4}
+    d = design_from(over)
+    radial = render(hobbing_program_for(d, "radial"), "fanuc")
+    assert re.search(r"^G81 T40 L-2$", radial, re.M)
+    tangential = render(hobbing_program_for(d, "tangential"), "fanuc")
+    m = re.search(r"^G81 T40 L-2 Q([\d.]+) P90", tangential, re.M)
+    # Q = 360 / (pi T d) with T the wheel's teeth: the hob's axial module
+    assert m and float(m.group(1)) == pytest.approx(d.hob.axial_module, abs=1e-5)
+    back = read_program(tangential, "fanuc")
+    (on,) = [c for c in back if isinstance(c, pg.GearCouplingOn)]
+    assert on.ratio == Fraction(-1, 20) and on.teeth == 40
+
+
+def test_tangential_feed_with_a_hob_needs_a_machine_that_allows_it():
+    from wormcam.errors import MachineLimitError
+
+    with pytest.raises(MachineLimitError, match=r"tangential_tool='hob'.*hobbing_tangential_hob = false"):
+        hobbing_settings(design_from({"hobbing.tangential_tool": "hob"}), "tangential")
+    d = design_from({"hobbing.tangential_tool": "hob", "machine.hobbing_tangential_hob": True})
+    fly = hobbing_settings(design_from({}), "tangential")
+    hob = hobbing_settings(d, "tangential")
+    # the whole hob starts clear: its travel is longer than the fly cutter's by the difference of their lengths
+    from wormcam.tools import hobbing_tool
+    extra = hobbing_tool(d, "tangential").length - hobbing_tool(design_from({}), "tangential").length
+    assert (hob.tangential_end - hob.tangential_start) - (fly.tangential_end - fly.tangential_start) == \
+        pytest.approx(extra)
+    assert hob.tool_kind == "hob" and fly.tool_kind == "fly_cutter"
