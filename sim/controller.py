@@ -13,6 +13,16 @@ block; the generation counter and CRC change in the same step.  Nothing here
 moves an axis: a commit only loads parameters, and it is refused while
 ``cycle_running`` is set.
 
+The lock outlives the commit: the committing writer keeps it until it has
+read the active block back and gives it up (``abort``), or until it expires,
+so no second writer can commit between a writer's commit and its check.
+
+With ``state_file`` the committed block is non-volatile: :meth:`_swap`
+writes it (active words, generation, CRC) to a temporary file, fsyncs it and
+renames it over the state file *before* the new generation becomes visible,
+so a crash at any moment leaves the old or the new block on disk, whole; a
+new controller on the same file starts with it (its CRC checked).
+
 Fault injection (:class:`Faults`, armed per test with :meth:`Controller.inject`)
 counts requests from the moment it is armed; every fault fires a bounded
 number of times and then disarms itself, so a retried push succeeds.
@@ -20,8 +30,11 @@ number of times and then disarms itself, so a retried push succeeds.
 
 from __future__ import annotations
 
+import json
+import os
 import threading
 import time
+from pathlib import Path
 from dataclasses import dataclass, field
 
 from wormcam import registers as rg
@@ -87,6 +100,9 @@ class Faults:
         lost, the active block and generation survive (non-volatile).
     restart_on_commit
         Restart when the next commit command arrives, just before acting on it.
+    drop_after_commit
+        Drop this many requests right after an accepted commit (the link
+        goes silent while the new settings load: the writer cannot check them).
     """
 
     drop_after: int | None = None
@@ -103,6 +119,7 @@ class Faults:
     reject_commits: int = 0
     restart_after: int | None = None
     restart_on_commit: bool = False
+    drop_after_commit: int = 0
     armed_at: int = 0
     log: list = field(default_factory=list)
 
@@ -123,11 +140,13 @@ class Controller:
         Time between an accepted commit and the swap (parameters loading), s.
     word_order : str
         Word order of the Modbus image (the map's by default).
+    state_file : path, optional
+        Where the committed block is kept across restarts (see the module docstring).
     """
 
     def __init__(self, regmap: RegisterMap | None = None, machine_id: int | None = None,
                  limits: dict | None = None, lock_timeout_s: float = 10.0, commit_delay_s: float = 0.02,
-                 word_order: str | None = None):
+                 word_order: str | None = None, state_file: str | os.PathLike | None = None):
         self.map = regmap or load_map()
         self.word_order = word_order or self.map.word_order
         self.size = self.map.active_base + self.map.block_size
@@ -144,6 +163,10 @@ class Controller:
         self.requests = 0
         self.faults = Faults()
         self.commits = 0
+        self.last_commit_request = -1
+        #: (generation, active CRC, committing token) of every commit since this object started
+        self.history: list[tuple[int, int, int]] = []
+        self.state_file = Path(state_file) if state_file is not None else None
         self._writable = set()
         for r in self.map.registers:
             if r.access == "rw":
@@ -160,6 +183,47 @@ class Controller:
             self._set(name, value)
         self._set("status.active_crc", rg.block_crc(self._active, [0] * len(self._active)))
         self._set_state("idle")
+        if self.state_file is not None and self.state_file.exists():
+            self._restore()
+
+    # ---------------------------------------------------------------- non-volatile store
+    def _restore(self) -> None:
+        """Load the committed block from the state file; a damaged file is an error, never zeros."""
+        where = f"state file {self.state_file}"
+        try:
+            data = json.loads(self.state_file.read_text())
+            words, generation, crc = data["active_words"], int(data["generation"]), int(data["crc"])
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise RuntimeError(f"{where}: unreadable ({exc}); move it away to start empty") from None
+        if data.get("map_version") != list(self.map.version) or len(words) != self.map.block_size:
+            raise RuntimeError(f"{where}: written for map {data.get('map_version')} with {len(words)} words, "
+                               f"this controller has map {list(self.map.version)}, {self.map.block_size} words")
+        a = self.map.active_base
+        self.words[a:a + self.map.block_size] = [int(w) & 0xFFFF for w in words]
+        got = rg.block_crc(self._active, self._block_raws(self._active))
+        if got != crc:
+            raise RuntimeError(f"{where}: CRC of the stored block 0x{got:08X} != stored CRC 0x{crc:08X}")
+        self._set("status.active_crc", crc)
+        self._set("status.active_generation", generation)
+        if generation:
+            self._set_state("committed")
+
+    def _persist(self, staged: list[int], generation: int, crc: int) -> None:
+        """Write the block that is about to become active: temp file, fsync, rename, fsync the directory."""
+        path = self.state_file
+        tmp = path.with_name(path.name + ".tmp")
+        text = json.dumps({"map_version": list(self.map.version), "generation": generation, "crc": crc,
+                           "active_words": staged})
+        with open(tmp, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+        fd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(fd)          # the rename itself survives a power cut
+        finally:
+            os.close(fd)
 
     # ---------------------------------------------------------------- store helpers
     def _set(self, name: str, raw: int) -> None:
@@ -214,6 +278,11 @@ class Controller:
     def _lock_held(self) -> bool:
         return self._owner != 0 and time.monotonic() < self._lock_expiry
 
+    def lock_expires_in(self) -> float:
+        """Seconds until the lock expires (0 when free), s."""
+        with self._lock:
+            return max(0.0, self._lock_expiry - time.monotonic()) if self._lock_held() else 0.0
+
     # ---------------------------------------------------------------- fault plumbing
     def inject(self, **kw) -> Faults:
         """Arm faults (see :class:`Faults`); counting starts at the next request."""
@@ -256,6 +325,10 @@ class Controller:
         if address < 0 or address + count > self.size:
             raise self._refuse("read_only", address)
         with self._lock:
+            exp = self.map.reg("status.lock_expires_in")
+            if address < exp.end and address + count > exp.address:
+                # rounded up: a lock shown as expiring in 0.0 s is already free
+                self._set("status.lock_expires_in", min(0xFFFF, -int(-self.lock_expires_in() // 0.1)))
             return self.words[address:address + count]
 
     def write_words(self, address: int, values: list[int]) -> None:
@@ -322,9 +395,11 @@ class Controller:
                 self.restart()
             self._commit(token)
         elif code == CMD["abort"]:
+            # also how a writer gives the lock back after checking its commit
             if self._owner == token:
                 self._release()
-                self._set_state("idle")
+                if self.state not in ("committing", "committed"):
+                    self._set_state("idle")
         elif code == CMD["clear_fault"]:
             self._set("status.error_code", 0)
             self._set("status.error_address", rg.NO_ADDRESS)
@@ -363,25 +438,37 @@ class Controller:
         if self.faults.reject_commits > 0:
             self.faults.reject_commits -= 1
             raise self._refuse("commit_rejected", fault=True)
+        self.last_commit_request = self.requests - 1      # for tests that aim a fault at the commit
+        if self.faults.drop_after_commit:
+            f = self.faults
+            f.drop_after, f.drop_count = self.requests - f.armed_at, f.drop_after_commit
+            f.drop_after_commit = 0
         self._set_state("committing")
-        self._release()
+        # the writer keeps the lock until it has checked the active block (or it expires)
+        self._staged = False
+        self._lock_expiry = time.monotonic() + self.lock_timeout_s
         staged = list(self.words[self.map.staging_base:self.map.staging_base + self.map.block_size])
         if self.commit_delay_s <= 0:
-            self._swap(staged)
+            self._swap(staged, token)
         else:
-            t = threading.Timer(self.commit_delay_s, self._swap, args=(staged,))
+            t = threading.Timer(self.commit_delay_s, self._swap, args=(staged, token))
             t.daemon = True
             self._timers.append(t)
             t.start()
 
-    def _swap(self, staged: list[int]) -> None:
-        """Atomic swap: the active block, its CRC and the generation change together."""
+    def _swap(self, staged: list[int], token: int = 0) -> None:
+        """Atomic swap: the active block, its CRC and the generation change together (on disk first)."""
         with self._lock:
             a = self.map.active_base
+            generation = (self.generation + 1) & 0xFFFFFFFF
+            raws = [rg.words_to_raw(r, staged[r.address - a:r.end - a], self.word_order) for r in self._active]
+            crc = rg.block_crc(self._active, raws)
+            if self.state_file is not None:
+                self._persist(staged, generation, crc)
             self.words[a:a + self.map.block_size] = staged
-            raws = self._block_raws(self._active)
-            self._set("status.active_crc", rg.block_crc(self._active, raws))
-            self._set("status.active_generation", (self.generation + 1) & 0xFFFFFFFF)
+            self._set("status.active_crc", crc)
+            self._set("status.active_generation", generation)
+            self.history.append((generation, crc, token))
             self._set("status.error_code", 0)
             self._set("status.error_address", rg.NO_ADDRESS)
             self._set_state("committed")

@@ -571,7 +571,12 @@ def test_state_machine_through_the_link(rig, blocks):
     while link.status().state != "committed" and time.monotonic() < deadline:
         time.sleep(0.01)
     st = link.status()
-    assert st.state == "committed" and st.generation == 1 and st.active_crc == blocks[0].crc and st.lock_owner == 0
+    # the writer keeps the lock after its commit, until it has checked the active block and gives it back
+    assert st.state == "committed" and st.generation == 1 and st.active_crc == blocks[0].crc
+    assert st.lock_owner == link.token and st.lock_expires_in_s > 0
+    link.command("abort")
+    st = link.status()
+    assert (st.lock_owner, st.lock_expires_in_s, st.state) == (0, 0.0, "committed")
     link.command("lock")
     link.command("abort")                               # a lock given back without a commit
     assert link.status().lock_owner == 0 and rig.controller.generation == 1

@@ -64,7 +64,9 @@ def test_push_refuses_another_machine(capsys):
 
     with ModbusSimServer(Controller(machine_id=0x1111), duration_s=30) as s:
         rc, _, err = _run(capsys, "push", "--modbus", f"127.0.0.1:{s.port}")
-        assert rc == 2 and "push stage identity: header.machine_id=0x00001111" in err
+        assert rc == 3 and "push stage identity: header.machine_id=0x00001111" in err
+        assert "NOT COMMITTED" in err and f"127.0.0.1:{s.port}" in err and "machine 0x00001111" in err
+        assert len(err.strip().splitlines()) == 1
         rc, out, err = _run(capsys, "push", "--modbus", f"127.0.0.1:{s.port}", "--force")
         assert rc == 0 and json.loads(out)["forced"] is True
 
@@ -91,6 +93,6 @@ def test_push_to_nothing_is_a_clear_error(capsys):
     port = s.getsockname()[1]
     s.close()                                  # nobody listens there now
     rc, _, err = _run(capsys, "push", "--modbus", f"127.0.0.1:{port}", "--timeout", "0.2", "--retries", "1")
-    assert rc == 2 and "push stage identity" in err and f"127.0.0.1:{port}" in err
+    assert rc == 3 and "push stage identity" in err and f"127.0.0.1:{port}" in err and "NOT COMMITTED" in err
     rc, _, err = _run(capsys, "push", "--canopen", "udp_multicast:239.74.163.2")
     assert rc == 2 and "udp_multicast" in err

@@ -26,7 +26,7 @@ M = rg.load_map()
 
 
 def test_map_layout_is_consistent():
-    assert M.version == (1, 0) and M.word_order == "big"
+    assert M.version == (1, 1) and M.word_order == "big"      # 1.1 added status.lock_expires_in
     staging, active = M.block("staging"), M.block("active")
     assert [r.field for r in staging] == [r.field for r in active]
     # the active copy is the staging copy shifted by the bases' difference

@@ -34,7 +34,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Sequence
 
-from ..errors import LinkError, LinkProtocolError, LinkTimeout, LinkVerificationError
+from ..errors import ConfigError, LinkError, LinkProtocolError, LinkTimeout, LinkVerificationError
 from ..registers import NO_ADDRESS, Register, RegisterMap, block_crc, from_raw, load_map
 from ..settings_block import EncodedBlock, decode_block
 
@@ -44,10 +44,14 @@ STAGES = ("identity", "lock", "write_staging", "write_crc", "verify_staging", "c
 
 
 def annotate(exc: LinkError, *, stage: str | None = None, register: str | None = None,
-             expected=None, got=None, error_code: str | None = None) -> LinkError:
-    """Attach the structured fields every link error carries (None keeps what is set)."""
+             expected=None, got=None, error_code: str | None = None, refused: bool | None = None) -> LinkError:
+    """Attach the structured fields every link error carries (None keeps what is set).
+
+    ``refused`` is True when the controller answered the request with a
+    refusal (Modbus exception, SDO abort): it was not carried out.
+    """
     for name, value in (("stage", stage), ("register", register), ("expected", expected), ("got", got),
-                        ("error_code", error_code)):
+                        ("error_code", error_code), ("refused", refused)):
         if value is not None:
             setattr(exc, name, value)
         elif not hasattr(exc, name):
@@ -74,6 +78,7 @@ class Status:
     generation: int
     active_crc: int
     requests: int
+    lock_expires_in_s: float = 0.0
 
     def as_dict(self) -> dict:
         return dict(self.__dict__)
@@ -90,6 +95,14 @@ class PushResult:
     duration_s: float
     stage_s: dict = field(default_factory=dict)
     forced: bool = False
+    #: who answered: machine id, model and map version from the header
+    controller: str = ""
+    #: this writer's lock token
+    token: int = 0
+    #: the lock was given back after the check (else it expires by itself)
+    lock_released: bool = True
+    note: str = ""
+    outcome: str = "committed"
 
     def as_dict(self) -> dict:
         return dict(self.__dict__)
@@ -125,6 +138,8 @@ class Link(ABC):
         self.map = regmap or load_map()
         self.token = token or random.randint(1, 0xFFFF)
         self.round_trips = 0
+        #: who answered (machine id, model, map version), once the header has been read
+        self.identity = ""
 
     # ---- the transport: two calls
     @abstractmethod
@@ -132,8 +147,11 @@ class Link(ABC):
         """Raw values of ``regs`` (address order); raises LinkError subclasses."""
 
     @abstractmethod
-    def write_raw(self, regs: Sequence[Register], raws: Sequence[int]) -> None:
-        """Write raw values of ``regs`` (address order); raises LinkError subclasses."""
+    def write_raw(self, regs: Sequence[Register], raws: Sequence[int], retry: bool = True) -> None:
+        """Write raw values of ``regs`` (address order); raises LinkError subclasses.
+
+        ``retry=False``: one attempt only (a commit must never be sent twice).
+        """
 
     def close(self) -> None:
         """Release the transport (idempotent)."""
@@ -173,7 +191,8 @@ class Link(ABC):
             error_address=raw["error_address"], error_register=reg.name if reg else None,
             lock_owner=raw["lock_owner"], cycle_running=bool(raw["cycle_running"]),
             lock_timeout_s=raw["lock_timeout"] / 10, generation=raw["active_generation"],
-            active_crc=raw["active_crc"], requests=raw["requests"])
+            active_crc=raw["active_crc"], requests=raw["requests"],
+            lock_expires_in_s=raw.get("lock_expires_in", 0) / 10)
 
     def read_settings(self, copy: str = "active") -> dict:
         """Field -> raw value of one copy of the block (one read, not generation-checked)."""
@@ -185,10 +204,24 @@ class Link(ABC):
         self.write_raw(regs, [raw[r.field] for r in regs])
 
     def command(self, code: str, token: int | None = None) -> None:
-        self.write_raw([self.map.reg("command.command")], [((token or self.token) << 16) | CMD[code]])
+        """Write a command; lock and abort are idempotent and retried, a commit is sent once."""
+        self.write_raw([self.map.reg("command.command")], [((token or self.token) << 16) | CMD[code]],
+                       retry=code != "commit")
 
 
 # ---------------------------------------------------------------------- push
+
+#: the three outcomes of a push and the exit code ``wormcam push`` gives each (2 stays "bad input")
+OUTCOMES = {"committed": 0, "not_committed": 3, "unknown": 4}
+#: exit code of ``wormcam pull`` on a controller that never committed settings (generation 0)
+PULL_EMPTY_EXIT = 5
+
+
+def identity_text(hdr: dict) -> str:
+    """Who answered, from the header: machine id, model, map version."""
+    return (f"machine 0x{hdr['machine_id']:08X} model {hdr['machine_model']} "
+            f"map {hdr['map_version_major']}.{hdr['map_version_minor']}")
+
 
 def _explain_refusal(link: Link, exc: LinkError, stage: str) -> LinkError:
     """Add the controller's error code (status block) to a refused request."""
@@ -203,11 +236,28 @@ def _explain_refusal(link: Link, exc: LinkError, stage: str) -> LinkError:
                                   f"({st.error_name}){where}; {exc}")
             return annotate(e, stage=stage, register=st.error_register or getattr(exc, "register", None),
                             error_code=st.error_name, expected=getattr(exc, "expected", None),
-                            got=getattr(exc, "got", None))
+                            got=getattr(exc, "got", None), refused=getattr(exc, "refused", None))
     e = type(exc)(f"push stage {stage}: {exc}")
     return annotate(e, stage=stage, register=getattr(exc, "register", None),
                     expected=getattr(exc, "expected", None), got=getattr(exc, "got", None),
-                    error_code=getattr(exc, "error_code", None))
+                    error_code=getattr(exc, "error_code", None), refused=getattr(exc, "refused", None))
+
+
+def _lock_refusal(link: Link, exc: LinkError) -> LinkError:
+    """A refused lock, with who holds it and when it expires (from the status block)."""
+    try:
+        st = link.status()
+    except LinkError:
+        return _explain_refusal(link, exc, "lock")
+    if st.lock_owner and st.lock_owner != link.token:
+        e = LinkProtocolError(
+            f"push stage lock: controller refused: error_code {st.error_code} ({st.error_name}): the staging "
+            f"lock is held by writer token {st.lock_owner} (this push is token {link.token}) and expires in "
+            f"{st.lock_expires_in_s:.1f} s unless that writer uses it again (lock timeout "
+            f"{st.lock_timeout_s:g} s); push again after it")
+        return annotate(e, stage="lock", register="status.lock_owner", expected=0, got=st.lock_owner,
+                        error_code=st.error_name, refused=True)
+    return _explain_refusal(link, exc, "lock")
 
 
 def _compare(link: Link, regs: Sequence[Register], want: Sequence[int], got: Sequence[int], stage: str) -> None:
@@ -217,6 +267,103 @@ def _compare(link: Link, regs: Sequence[Register], want: Sequence[int], got: Seq
                 f"push stage {stage}: {r.name} (address {r.address}, CANopen 0x{r.co_index:04X}:{r.co_subindex}) "
                 f"read back {g} ({from_raw(r, g)!r} {r.unit}), expected {w} ({from_raw(r, w)!r} {r.unit})"),
                 stage=stage, register=r.name, expected=w, got=g)
+
+
+def _verify_active(link: Link, raws: Sequence[int], crc: int, generation: int) -> Status:
+    """Prove the active block is this push's: generation + 1, this link still holding the lock, block and CRC."""
+    st = link.status()
+    want = [("status.active_generation", generation, st.generation), ("status.lock_owner", link.token, st.lock_owner)]
+    for name, w, g in want:
+        if w != g:
+            raise annotate(LinkVerificationError(
+                f"push stage verify_active: {name}={g}, expected {w}"), stage="verify_active", register=name,
+                expected=w, got=g)
+    active = link.map.block("active")
+    _compare(link, active, raws, link.read_raw(active), "verify_active")
+    st = link.status()
+    if (st.active_crc, st.generation) != (crc, generation):
+        raise annotate(LinkVerificationError(
+            f"push stage verify_active: status.active_crc=0x{st.active_crc:08X} generation {st.generation}, "
+            f"expected 0x{crc:08X} generation {generation}"), stage="verify_active",
+            register="status.active_crc", expected=crc, got=st.active_crc)
+    return st
+
+
+def _wait_generation(link: Link, generation0: int, timeout_s: float, poll_s: float) -> Status:
+    """Poll the status until generation0 + 1 is active (not committing)."""
+    target = (generation0 + 1) & 0xFFFFFFFF
+    deadline = time.monotonic() + timeout_s
+    stage = "wait_generation"
+    while True:
+        st = link.status()
+        if st.generation == target and st.state != "committing":
+            return st
+        if st.state == "fault" and st.error_code:
+            raise annotate(LinkProtocolError(
+                f"push stage wait_generation: controller reports error_code {st.error_code} "
+                f"({st.error_name})"), stage=stage, register=st.error_register, error_code=st.error_name)
+        if st.generation not in (generation0, target):
+            raise annotate(LinkVerificationError(
+                f"push stage wait_generation: status.active_generation={st.generation}, expected "
+                f"{target}"), stage=stage, register="status.active_generation", expected=target, got=st.generation)
+        if time.monotonic() > deadline:
+            raise annotate(LinkTimeout(
+                f"push stage wait_generation: status.active_generation still {st.generation} after "
+                f"{timeout_s:g} s, expected {target} (state {st.state})"),
+                stage=stage, register="status.active_generation", expected=target, got=st.generation)
+        time.sleep(poll_s)
+
+
+def _release(link: Link) -> bool:
+    try:
+        link.command("abort")
+        return True
+    except LinkError:
+        return False
+
+
+def _settle(link: Link, exc: LinkError, *, commit_sent: bool, locked: bool, before: Status | None,
+            raws, crc: int, timeout_s: float, poll_s: float) -> tuple[str, str, Status | None]:
+    """After a failure: the outcome (``not_committed``/``unknown``/``committed``), a note, the final status.
+
+    ``not_committed`` is claimed only when the commit was never sent or the
+    controller refused it, or -- after a lost answer -- when this writer has
+    given its lock back (so a late commit is refused) and the generation is
+    still the one read under the lock; ``committed`` only when the active
+    block proves to be this push's (:func:`_verify_active`).
+    """
+    g0 = before.generation if before else None
+    if commit_sent and not getattr(exc, "refused", False):
+        try:        # the commit may have gone through: one more look, still under the lock
+            st = link.status()
+            if g0 is not None and st.generation != g0 or st.state == "committing":
+                st = _wait_generation(link, g0, timeout_s, poll_s)
+                st = _verify_active(link, raws, crc, (g0 + 1) & 0xFFFFFFFF)
+                return "committed", "verified on a second look", st
+        except LinkError as again:
+            return "unknown", (f"outcome unknown: the commit was sent but could not be verified ({again}); "
+                               "pull to confirm what the controller holds"), None
+        if not (st.lock_owner == link.token and _release(link)):
+            return "unknown", ("outcome unknown: the commit was sent, its answer was lost and the lock could not "
+                               "be given back; pull to confirm what the controller holds"), None
+    elif locked:
+        _release(link)
+    try:
+        st = link.status()
+    except LinkError as again:
+        return "not_committed", (f"not committed: the commit was {'refused' if commit_sent else 'never sent'}; "
+                                 f"the active settings could not be re-read ({again})"), None
+    if commit_sent and not getattr(exc, "refused", False) and (st.generation != g0 or st.state == "committing"):
+        return "unknown", (f"outcome unknown: the commit was sent and the generation moved to {st.generation} "
+                           "after this writer released the lock; pull to confirm"), st
+    if before is not None and (st.generation, st.active_crc) == (before.generation, before.active_crc):
+        return "not_committed", (f"not committed: the active settings are intact (generation {st.generation}, "
+                                 f"CRC 0x{st.active_crc:08X}, verified)"), st
+    if before is None:
+        return "not_committed", (f"not committed: nothing was staged; the controller reports generation "
+                                 f"{st.generation}, CRC 0x{st.active_crc:08X}"), st
+    return "not_committed", (f"not committed by this push; the controller now reports generation {st.generation} "
+                             "(another writer's commit)"), st
 
 
 def push_block(link: Link, block: EncodedBlock, *, machine_id: int | None = None, force: bool = False,
@@ -230,13 +377,24 @@ def push_block(link: Link, block: EncodedBlock, *, machine_id: int | None = None
     force : bool
         Push to a controller reporting another machine id.
     commit_timeout_s : float
-        How long to wait for the new generation to become active, s.
+        How long to wait for the new generation to become active, s (> 0).
+
+    Returns
+    -------
+    PushResult
+        ``outcome == "committed"``: the active block was read back equal to
+        this block, at generation + 1, under this writer's lock.
 
     Raises
     ------
     LinkVerificationError, LinkProtocolError, LinkTimeout, LinkConnectionError
-        With ``stage``, ``register``, ``expected``, ``got`` set.
+        With ``stage``, ``register``, ``expected``, ``got`` set, and
+        ``outcome``: ``not_committed`` (the active settings are not this
+        push's; the message says whether they were re-read intact) or
+        ``unknown`` (the commit was sent but could not be verified: pull).
     """
+    if not (isinstance(commit_timeout_s, (int, float)) and commit_timeout_s > 0):
+        raise ConfigError(f"commit_timeout_s={commit_timeout_s}: must be positive, s")
     m = link.map
     t0 = time.perf_counter()
     trips0 = link.round_trips
@@ -244,13 +402,16 @@ def push_block(link: Link, block: EncodedBlock, *, machine_id: int | None = None
     staging = m.block("staging")
     raws = [block.raw[r.field] for r in staging]
     stage = "identity"
-    locked = False
+    locked = commit_sent = False
+    before: Status | None = None
+    hdr: dict = {}
 
     def mark(name):
         stage_s[name] = time.perf_counter() - t0 - sum(stage_s.values())
 
     try:
         hdr = link.header()
+        link.identity = identity_text(hdr)
         checks = [("header.map_version_major", m.version[0]), ("header.block_size", m.block_size),
                   ("header.staging_base", m.staging_base), ("header.active_base", m.active_base),
                   ("header.max_passes", m.max_passes)]
@@ -274,15 +435,18 @@ def push_block(link: Link, block: EncodedBlock, *, machine_id: int | None = None
                 stage="identity", register="status.cycle_running", expected=0, got=1, error_code="cycle_running")
         mark("identity")
 
+        # lock first, then read the generation: nobody else can commit from here on
         stage = "lock"
-        link.command("lock")
+        try:
+            link.command("lock")
+        except LinkProtocolError as exc:
+            raise _lock_refusal(link, exc) from exc
         locked = True
-        st = link.status()
-        if st.lock_owner != link.token:
+        before = link.status()
+        if before.lock_owner != link.token:
             raise annotate(LinkVerificationError(
-                f"push stage lock: status.lock_owner={st.lock_owner}, expected this link's token {link.token}"),
-                stage="lock", register="status.lock_owner", expected=link.token, got=st.lock_owner)
-        generation0 = st.generation
+                f"push stage lock: status.lock_owner={before.lock_owner}, expected this link's token {link.token}"),
+                stage="lock", register="status.lock_owner", expected=link.token, got=before.lock_owner)
         mark("lock")
 
         stage = "write_staging"
@@ -299,65 +463,35 @@ def push_block(link: Link, block: EncodedBlock, *, machine_id: int | None = None
         mark("verify_staging")
 
         stage = "commit"
-        try:
-            link.command("commit")
-            locked = False          # an accepted commit releases the lock
-        except LinkProtocolError:
-            raise
-        except LinkError:
-            # the request may have reached the controller: the generation decides below
-            # (an abort afterwards is harmless: the controller ignores it from a non-owner)
-            pass
+        commit_sent = True
+        # a lost answer is settled below: under the lock, by the generation, or by giving the lock back
+        link.command("commit")
         mark("commit")
 
         stage = "wait_generation"
-        deadline = time.monotonic() + commit_timeout_s
-        while True:
-            st = link.status()
-            if st.generation == (generation0 + 1) & 0xFFFFFFFF and st.state != "committing":
-                break
-            if st.state == "fault" and st.error_code:
-                raise annotate(LinkProtocolError(
-                    f"push stage wait_generation: controller reports error_code {st.error_code} "
-                    f"({st.error_name})"), stage=stage, register=st.error_register, error_code=st.error_name)
-            if st.generation != generation0 and st.generation != (generation0 + 1) & 0xFFFFFFFF:
-                raise annotate(LinkVerificationError(
-                    f"push stage wait_generation: status.active_generation={st.generation}, expected "
-                    f"{generation0 + 1}"), stage=stage, register="status.active_generation",
-                    expected=generation0 + 1, got=st.generation)
-            if time.monotonic() > deadline:
-                raise annotate(LinkTimeout(
-                    f"push stage wait_generation: status.active_generation still {st.generation} after "
-                    f"{commit_timeout_s:g} s, expected {generation0 + 1} (state {st.state})"),
-                    stage=stage, register="status.active_generation", expected=generation0 + 1,
-                    got=st.generation)
-            time.sleep(poll_s)
+        _wait_generation(link, before.generation, commit_timeout_s, poll_s)
         mark("wait_generation")
-
         stage = "verify_active"
-        active = m.block("active")
-        back = link.read_raw(active)
-        _compare(link, active, raws, back, stage)
-        st = link.status()
-        if st.active_crc != block.crc:
-            raise annotate(LinkVerificationError(
-                f"push stage verify_active: status.active_crc=0x{st.active_crc:08X}, expected "
-                f"0x{block.crc:08X}"), stage=stage, register="status.active_crc", expected=block.crc,
-                got=st.active_crc)
+        st = _verify_active(link, raws, block.crc, (before.generation + 1) & 0xFFFFFFFF)
         mark("verify_active")
+        note = ""
     except LinkError as exc:
         err = exc if getattr(exc, "stage", None) else _explain_refusal(link, exc, stage)
-        if locked:
-            try:  # release the lock for others; the active settings never changed
-                link.command("abort")
-            except LinkError:
-                pass
-        if err is exc:
-            raise
-        raise err from exc
+        outcome, note, st = _settle(link, err, commit_sent=commit_sent, locked=locked, before=before, raws=raws,
+                                    crc=block.crc, timeout_s=commit_timeout_s, poll_s=poll_s)
+        if outcome != "committed":
+            final = type(err)(f"{err}; {note}")
+            for name in ("stage", "register", "expected", "got", "error_code", "refused"):
+                setattr(final, name, getattr(err, name, None))
+            final.outcome = outcome
+            final.status = st
+            raise final from exc
+    released = _release(link)
     return PushResult(transport=link.describe(), generation=st.generation, crc=block.crc,
                       round_trips=link.round_trips - trips0, duration_s=time.perf_counter() - t0,
-                      stage_s=stage_s, forced=force and hdr["machine_id"] != want_id)
+                      stage_s=stage_s, forced=force and hdr["machine_id"] != want_id,
+                      controller=getattr(link, "identity", ""), token=link.token, lock_released=released,
+                      note=note)
 
 
 def pull(link: Link, attempts: int = 5) -> PullResult:

@@ -6,8 +6,8 @@ and every access is one expedited SDO transfer: a round trip.  SDO aborts
 become :class:`~wormcam.errors.LinkProtocolError` naming the object, the
 register and the abort code's meaning (CiA 301 table 22); no answer within
 ``timeout_s`` is retried ``retries`` times, then :class:`~wormcam.errors.LinkTimeout`.
-A command is never retried (a lost answer does not mean a lost command; the
-push reads the status to find out).
+A commit is never retried (a lost answer does not mean a lost command; the
+push reads the status to find out); lock and abort are idempotent and are.
 
 ``sdo_channel`` 0 is the node's default SDO (0x600/0x580 + node id); 1..63 are
 the extra server channels of the simulated controller, one per concurrent
@@ -134,8 +134,8 @@ class CanopenLink(Link):
                 pass
         self.network = None
 
-    def _transfer(self, reg: Register, call, what: str):
-        attempts = 1 if reg.name == "command.command" else self.retries + 1
+    def _transfer(self, reg: Register, call, what: str, retry: bool = True):
+        attempts = self.retries + 1 if retry else 1
         obj = f"0x{reg.co_index:04X}:{reg.co_subindex}"
         for attempt in range(attempts):
             self.round_trips += 1
@@ -145,7 +145,7 @@ class CanopenLink(Link):
                 raise annotate(LinkProtocolError(
                     f"{what} {reg.name} (object {obj}): SDO abort 0x{exc.code:08X} "
                     f"({SDO_ABORTS.get(exc.code, 'unknown abort code')}) from {self.describe()}"),
-                    register=reg.name, error_code=f"sdo_abort_0x{exc.code:08X}") from None
+                    register=reg.name, error_code=f"sdo_abort_0x{exc.code:08X}", refused=True) from None
             except SdoCommunicationError as exc:
                 last = exc
         hint = (" (python-can's virtual bus only reaches nodes in this same process)"
@@ -164,14 +164,14 @@ class CanopenLink(Link):
                 out.append(int(var.decode_raw(data)))
         return out
 
-    def write_raw(self, regs: Sequence[Register], raws: Sequence[int]) -> None:
+    def write_raw(self, regs: Sequence[Register], raws: Sequence[int], retry: bool = True) -> None:
         with self._mutex:
             if self.network is None:
                 raise LinkConnectionError(f"{self.describe()}: link closed")
             for r, v in zip(regs, raws, strict=True):
                 var = self.od[r.co_index][r.co_subindex]
                 data = var.encode_raw(int(v))
-                self._transfer(r, lambda r=r, d=data: self.sdo.download(r.co_index, r.co_subindex, d), "write")
+                self._transfer(r, lambda r=r, d=data: self.sdo.download(r.co_index, r.co_subindex, d), "write", retry)
 
 
 _OD_CACHE: dict = {}

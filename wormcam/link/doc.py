@@ -55,16 +55,19 @@ PROTOCOL = """\
 link writes the **staging** copy; the controller runs with the **active**
 copy, which only the controller changes, in one step.  Stages (each failure
 raises an error naming the stage, the register/object, what was expected and
-what came back, and leaves the active settings as they were):
+what came back, and the push's outcome, below):
 
 1. `identity`: `header.map_version_major`, block layout and
    `header.machine_id` must match; a push meant for another machine is refused
    before anything is written (`--force` overrides the machine id only).  A
    running cycle (`status.cycle_running`) refuses the push too.
-2. `lock`: write `command.command = token << 16 | 1` (lock) in one request;
-   a second writer is refused (`locked_by_other`) while one holds the lock;
-   the lock expires `status.lock_timeout` after its last use.  Staging and the
-   CRC are only writable under the lock.
+2. `lock`: write `command.command = token << 16 | 1` (lock) in one request,
+   then read the status: the generation the push builds on is read **under
+   the lock**.  A second writer is refused (`locked_by_other`) while one holds
+   the lock, and told the holder's token (`status.lock_owner`) and when the
+   lock expires (`status.lock_expires_in`); the lock expires
+   `status.lock_timeout` after its last use.  Staging and the CRC are only
+   writable under the lock.
 3. `write_staging`: the block, in FC16 requests of at most 123 registers
    (CANopen: one expedited SDO per value); gaps are never written.
 4. `write_crc`: `command.staging_crc`.
@@ -72,26 +75,53 @@ what came back, and leaves the active settings as they were):
 6. `commit`: `command.command = token << 16 | 2`.  The controller checks the
    lock, that no cycle runs, that something was staged, the CRC and its axis
    limits, then copies staging to active atomically, with `active_crc` and
-   `active_generation + 1`, and releases the lock.  **No register or command
-   starts motion: a commit only loads parameters.**
+   `active_generation + 1`.  The writer **keeps the lock** (refreshed by the
+   commit) until it has checked the result, so no other writer can commit in
+   between.  **No register or command starts motion: a commit only loads
+   parameters.**
 7. `wait_generation`: poll the status until the new generation is active
-   (`[controller] commit_timeout_s`).
-8. `verify_active`: read the active block back, compare it and `active_crc`.
+   (`[controller] commit_timeout_s`, > 0).
+8. `verify_active`: the status shows generation + 1 with this writer's token
+   in `lock_owner`; read the active block back, compare it and `active_crc`.
+   Then give the lock back (`command = token << 16 | 3`, abort).
 
-A failed push aborts (`command = token << 16 | 3`) to release its lock; a
-retried push on the same link reuses its token and can take back a lock a
-broken connection left behind.  Transport errors (connection refused/reset,
-timeouts) are retried `[controller] retries` times with a reconnect; commands
-are never retried blindly: after a lost answer the generation tells whether
-the commit happened.  Every Modbus answer must match its request (function
+A failed push gives its lock back the same way; a retried push on the same
+link reuses its token and can take back a lock a broken connection left
+behind.  Transport errors (connection refused/reset, timeouts) are retried
+`[controller] retries` times with a reconnect; lock and abort are idempotent
+and retried too, a **commit is sent once**: after a lost answer the push
+settles what happened (below).  Every Modbus answer must match its request (function
 code; FC16 start address and count; FC3 register count): RTU frames carry no
 transaction id, so an answer arriving after its request timed out would
 otherwise pass for the next one; a mismatch reopens the port (flushing its
 input) and asks again.
 
+## The three outcomes of a push, and the exit codes
+
+Every `wormcam push` ends in exactly one of these, printed as one line on
+stderr that names the controller that answered (address, machine id, model,
+map version) and this writer's lock token:
+
+| exit | outcome | what is true |
+|---|---|---|
+| 0 | `COMMITTED and verified` | the active block was read back equal to the pushed one, at the generation read under the lock + 1, while this writer still held the lock; the JSON report goes to stdout |
+| 3 | `NOT COMMITTED` | this push did not change the active settings: the commit was never sent (refused identity, lock held by another writer, a write or read-back failed), or the controller refused it, or its answer was lost and the writer gave its lock back before finding the generation unchanged (a late commit is then refused).  The line says `the active settings are intact (generation N, CRC ..., verified)` when they were re-read, else why they could not be |
+| 4 | `OUTCOME UNKNOWN` | the commit was sent, but the result could not be verified (the link failed during the check, or the generation moved while the lock was not ours); **pull to confirm** what the controller holds |
+| 2 | error | bad input (job file, a value outside its register range): nothing was sent |
+
+A fault after the commit is never reported as "not committed": after a lost
+answer the push looks once more under the lock (generation + 1 and the block
+read back: exit 0), or gives the lock back and checks the generation did not
+move (exit 3), or says it does not know (exit 4).  The library reports the
+same as `PushResult.outcome == "committed"` or a `LinkError` whose
+`outcome` is `not_committed` or `unknown` (`wormcam.link.base.OUTCOMES`).
+
 `wormcam pull` reads the active block between two status reads and retries
 until the generation did not change and the CRC of what it read equals
-`status.active_crc`: never a torn read across a commit.
+`status.active_crc`: never a torn read across a commit.  A controller that
+never committed settings (generation 0) is reported as `no settings
+committed`, exit **5**, and nothing is decoded (its zeros are not settings).
+Both name the controller that answered.
 
 """
 

@@ -108,7 +108,7 @@ def rtu_push_traffic(regmap: RegisterMap) -> dict:
     answer 5 + 2n; FC16 request 9 + 2n, answer 8.  The push's requests are
     those of :func:`wormcam.link.base.push_block`: header, status, lock,
     status, staging writes, CRC write, staging read-back, commit, status
-    (the wait), active read-back, status.
+    (the wait), status, active read-back, status, release (abort).
 
     Returns
     -------
@@ -117,10 +117,10 @@ def rtu_push_traffic(regmap: RegisterMap) -> dict:
     """
     m = regmap
     reads = [m.group("header"), m.group("status"), m.group("status"),
-             list(m.block("staging")) + [m.reg("command.staging_crc")], m.group("status"), m.block("active"),
-             m.group("status")]
+             list(m.block("staging")) + [m.reg("command.staging_crc")], m.group("status"), m.group("status"),
+             m.block("active"), m.group("status")]
     writes = [[m.reg("command.command")], list(m.block("staging")), [m.reg("command.staging_crc")],
-              [m.reg("command.command")]]
+              [m.reg("command.command")], [m.reg("command.command")]]
     requests = request_bytes = answer_bytes = 0
     for regs in reads:
         for _, count, _ in read_plan(regs):
@@ -196,16 +196,18 @@ class ModbusClientLink(Link):
     def close(self) -> None:
         self._client.close()
 
-    def _request(self, what: str, regs: Sequence[Register], call, check=None):
+    def _request(self, what: str, regs: Sequence[Register], call, check=None, retry: bool = True):
         """One request with reconnect and bounded retries on transport errors.
 
         ``check(rr)`` returns None when the answer is the one to this request,
         else what is wrong with it (a mismatch is retried like a lost answer).
+        ``retry=False`` sends the request once (a commit).
         """
         names = f"{regs[0].name}" + (f" .. {regs[-1].name}" if len(regs) > 1 else "")
         where = f"{what} {names} (addresses {regs[0].address}..{regs[-1].end - 1})"
         last: Exception | str | None = None
-        for attempt in range(self.retries + 1):
+        attempts = self.retries + 1 if retry else 1
+        for attempt in range(attempts):
             if not self._client.connected:
                 if attempt or last is not None:
                     time.sleep(self.reconnect_delay_s)
@@ -229,7 +231,8 @@ class ModbusClientLink(Link):
                 code = getattr(rr, "exception_code", None)
                 raise annotate(LinkProtocolError(
                     f"{where}: Modbus exception {code} ({EXCEPTION_NAMES.get(code, 'unknown')}) from "
-                    f"{self.describe()}"), register=regs[0].name, error_code=f"modbus_exception_{code}")
+                    f"{self.describe()}"), register=regs[0].name, error_code=f"modbus_exception_{code}",
+                    refused=True)
             wrong = check(rr) if check else None
             if wrong:
                 # most likely a late answer to an earlier request: reopen (flushes the input) and ask again
@@ -240,12 +243,14 @@ class ModbusClientLink(Link):
             return rr
         if isinstance(last, str):
             raise annotate(LinkProtocolError(
-                f"{where}: the answer does not match the request ({last}) in {self.retries + 1} attempts "
+                f"{where}: the answer does not match the request ({last}) in {attempts} attempt(s) "
                 f"on {self.describe()}"), register=regs[0].name)
+        if last is None:
+            last = ConnectionRefusedError(f"cannot connect to {self.endpoint()}")
         text = str(last)
         timeout = isinstance(last, ModbusIOException) or "timeout" in text.lower() or "no response" in text.lower()
         cls = LinkTimeout if timeout else LinkConnectionError
-        raise annotate(cls(f"{where}: {type(last).__name__}: {text} ({self.retries + 1} attempts, "
+        raise annotate(cls(f"{where}: {type(last).__name__}: {text} ({attempts} attempt(s), "
                            f"timeout {self.timeout_s:g} s) on {self.describe()}"), register=regs[0].name)
 
     @staticmethod
@@ -287,13 +292,13 @@ class ModbusClientLink(Link):
                                                                             self.word_order)))
         return [by_addr[r.address] for r in regs]
 
-    def write_raw(self, regs: Sequence[Register], raws: Sequence[int]) -> None:
+    def write_raw(self, regs: Sequence[Register], raws: Sequence[int], retry: bool = True) -> None:
         by_addr = dict(zip((r.address for r in regs), raws, strict=True))
         with self._mutex:
             for run in write_plan(regs, self.max_write_registers):
                 words = encode_words(run, [by_addr[r.address] for r in run], self.word_order)
                 self._request("write", run, lambda a=run[0].address, w=words: self._client.write_registers(
-                    a, w, device_id=self.unit_id), self._write_check(run[0].address, len(words)))
+                    a, w, device_id=self.unit_id), self._write_check(run[0].address, len(words)), retry)
 
 
 class ModbusLink(ModbusClientLink):
