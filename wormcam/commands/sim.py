@@ -29,9 +29,13 @@ def add_arguments(parser) -> None:
                    help="machine identity to report (default: the map's)")
     p.add_argument("--word-order", choices=("big", "little"), help="word order of the Modbus image")
     p.add_argument("--allow-remote", action="store_true", help="permit a non-loopback listen address")
+    p.add_argument("--state", metavar="FILE",
+                   help="keep the committed settings in FILE (written atomically on every commit) and start with "
+                        "those found there, as a real controller keeps its settings across a power cycle")
 
 
 def run(args) -> int:
+    import os
     import sys
 
     from sim.serve import SimControllerServers, serve_for
@@ -61,12 +65,15 @@ def run(args) -> int:
         canopen = parse_bus(args.canopen)
     if modbus is None and canopen is None and rtu is None:
         raise ConfigError("sim serve: nothing to serve (--no-modbus without --rtu or --canopen)")
-    kw = {k: v for k, v in (("machine_id", args.machine_id), ("word_order", args.word_order)) if v is not None}
+    kw = {k: v for k, v in (("machine_id", args.machine_id), ("word_order", args.word_order),
+                            ("state_file", args.state)) if v is not None}
     try:
+        if args.state and not os.path.isdir(os.path.dirname(os.path.abspath(args.state))):
+            raise ConfigError(f"--state {args.state!r}: its directory does not exist")
         servers = SimControllerServers(modbus=modbus, canopen=canopen, node_id=args.node, unit_id=args.unit,
                                        duration_s=args.duration + 1.0, allow_remote=args.allow_remote, rtu=rtu,
                                        **kw)
-    except ValueError as exc:
+    except (ValueError, RuntimeError) as exc:
         raise ConfigError(f"sim serve: {exc}") from None
     try:
         serve_for(servers, args.duration, report=lambda line: print(line, flush=True))

@@ -173,7 +173,11 @@ REAL = """\
    (the active final centre distance in 0.1 um).
 4. Rehearse first against the simulated controller:
    `wormcam sim serve --modbus 127.0.0.1:5020 --duration 600`, then
-   `wormcam push --modbus 127.0.0.1:5020`.  (python-can's `virtual` bus only
+   `wormcam push --modbus 127.0.0.1:5020`.  With `--state FILE` the simulated
+   controller keeps its committed block in FILE across restarts, as a real
+   one does (written to a temporary file, fsynced, renamed over FILE before
+   the new generation is shown; a damaged file is refused, never read as
+   zeros).  (python-can's `virtual` bus only
    connects buses within one process: the CANopen side of `sim serve` is for
    in-process use and for real interfaces; `wormcam run` pushes over both in
    one process.)
