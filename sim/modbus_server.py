@@ -1,5 +1,9 @@
 """Modbus side of the simulated controller: TCP and RTU (pymodbus 3.16 servers, SimDevice API).
 
+Only the function codes the map documents are served (:data:`ANSWERED_FC`:
+FC3, FC16); coils, discrete inputs, input registers and every other code get
+exception 01 (illegal function) before anything is read or written.
+
 The pymodbus server keeps its own register list; the controller is the truth.
 The ``action=`` callback therefore copies the controller's words into the
 server's list before every read and hands every write to the controller
@@ -28,6 +32,7 @@ import threading
 from contextlib import suppress
 
 from pymodbus.constants import ExcCodes
+from pymodbus.exceptions import ModbusIOException
 from pymodbus.framer import FramerType
 from pymodbus.pdu import ExceptionResponse
 from pymodbus.server import ModbusSerialServer, ModbusTcpServer
@@ -38,6 +43,9 @@ from .controller import Controller, Refusal
 
 #: FC -> is a write
 _WRITE_FC = {5: True, 6: True, 15: True, 16: True, 22: True, 23: True}
+#: the function codes the register map documents (FC3 read, FC16 write holding registers); every other
+#: code is answered with exception 01, illegal function (Modbus application protocol 1.1b3, 7)
+ANSWERED_FC = (3, 16)
 
 class _Handler(ServerRequestHandler):
     """Per-connection (TCP) or per-line (RTU) handler: applies the controller's fault decision first."""
@@ -45,6 +53,25 @@ class _Handler(ServerRequestHandler):
     def __init__(self, *args, **kw):
         super().__init__(*args, **kw)
         self._serve_lock = asyncio.Lock()
+
+    def callback_data(self, data: bytes, addr: tuple | None = None) -> int:
+        """pymodbus answers a function code it cannot decode with function 0x80: answer fc | 0x80, code 01."""
+        try:
+            used = super(ServerRequestHandler, self).callback_data(data, addr)   # the framer, as pymodbus does
+        except ModbusIOException as exc:
+            serial = self.server.wormcam_serial
+            at = 1 if serial else 7                 # RTU: address, FC; TCP: 7-byte MBAP header, FC
+            if len(data) <= at or (serial and data[0] != self.server.wormcam_unit_id):
+                return len(data)                    # not ours (or no function code): stay silent
+            fcode = exc.fcode if exc.fcode is not None else data[at]
+            response = ExceptionResponse(fcode & 0x7F, exception_code=ExcCodes.ILLEGAL_FUNCTION,
+                                         device_id=data[0] if serial else exc.dev_id,
+                                         transaction=exc.transaction_id)
+            self.server_send(response, addr)
+            return len(data)
+        if self.last_pdu:
+            self.loop.call_soon(self.handle_later)
+        return used
 
     async def handle_request(self):
         pdu = self.last_pdu           # a frame arriving while we wait below replaces last_pdu: keep ours
@@ -57,6 +84,10 @@ class _Handler(ServerRequestHandler):
             await self._serve(pdu, serial)
 
     async def _serve(self, pdu, serial: bool):
+        if pdu.function_code not in ANSWERED_FC:
+            # coils, discrete inputs, input registers, FC6, diagnostics, ...: not in the map
+            self._exception(pdu, ExcCodes.ILLEGAL_FUNCTION)
+            return
         ctrl: Controller = self.server.wormcam_controller
         address = getattr(pdu, "address", 0)
         count = getattr(pdu, "count", 0) or len(getattr(pdu, "registers", []) or []) or 1
@@ -66,10 +97,7 @@ class _Handler(ServerRequestHandler):
                 self.transport.close()
             return
         if decision.action == "exception":
-            response = ExceptionResponse(pdu.function_code, ExcCodes(decision.modbus_exception))
-            response.transaction_id = pdu.transaction_id
-            response.dev_id = pdu.dev_id
-            self.server_send(response, self.last_addr)
+            self._exception(pdu, ExcCodes(decision.modbus_exception))
             return
         if decision.action == "delay":
             await asyncio.sleep(decision.delay_s)
@@ -78,6 +106,12 @@ class _Handler(ServerRequestHandler):
         # the pymodbus handler reads last_pdu; it runs to its answer without yielding to the reader
         self.last_pdu = pdu
         await super().handle_request()
+
+    def _exception(self, pdu, code) -> None:
+        response = ExceptionResponse(pdu.function_code, code)
+        response.transaction_id = pdu.transaction_id
+        response.dev_id = pdu.dev_id
+        self.server_send(response, self.last_addr)
 
 
 class _TcpServer(ModbusTcpServer):

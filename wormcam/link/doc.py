@@ -23,7 +23,10 @@ controller's store (`sim/`), the CANopen object dictionary and EDS file
 
 * Addresses are 0-based Modbus protocol addresses of holding registers (FC3
   read, FC16 write).  mbpoll and other tools that number from 1 add 1 (or use
-  `mbpoll -0`).
+  `mbpoll -0`).  **Only FC3 and FC16 are answered**: every other function
+  code (coils, discrete inputs, input registers, FC6 write single register,
+  FC22, FC23, diagnostics, device identification, ...) gets exception 01,
+  illegal function, and changes nothing.
 * 32-bit values take two registers, **high word first** (`mbpoll -B`); a
   controller with the low word first is served with `--word-order little` /
   `[controller] word_order = "little"`.  Signed values are two's complement.
