@@ -246,6 +246,26 @@ class ModbusSimServer(_SimServerBase):
     def _bound(self) -> None:
         self.port = self._server.transport.sockets[0].getsockname()[1]
 
+    def start(self):
+        try:
+            return super().start()
+        except RuntimeError as exc:
+            # pymodbus only says "Could not start listen, please check address": find out why
+            import errno
+            import socket
+
+            with socket.socket() as probe:
+                try:
+                    probe.bind((self.host, self.port))
+                except OSError as bind_exc:
+                    if bind_exc.errno == errno.EADDRINUSE:
+                        raise RuntimeError(f"{self.describe()}: port {self.port} on {self.host} is already in use "
+                                           "(another sim serve or Modbus server?): stop it or choose another "
+                                           "--modbus HOST:PORT") from None
+                    raise RuntimeError(f"{self.describe()}: cannot listen on {self.host}:{self.port}: "
+                                       f"{bind_exc.strerror}") from None
+            raise exc
+
     def describe(self) -> str:
         return f"modbus tcp {self.host}:{self.port} unit {self.unit_id}"
 

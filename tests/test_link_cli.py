@@ -96,3 +96,15 @@ def test_push_to_nothing_is_a_clear_error(capsys):
     assert rc == 3 and "push stage identity" in err and f"127.0.0.1:{port}" in err and "NOT COMMITTED" in err
     rc, _, err = _run(capsys, "push", "--canopen", "udp_multicast:239.74.163.2")
     assert rc == 2 and "udp_multicast" in err
+
+
+def test_sim_serve_on_a_busy_port_says_so(capsys):
+    import socket
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        rc, _, err = _run(capsys, "sim", "serve", "--modbus", f"127.0.0.1:{port}", "--duration", "1")
+    assert rc == 2 and len(err.strip().splitlines()) == 1
+    assert f"port {port} on 127.0.0.1 is already in use" in err and "Could not start listen" not in err
