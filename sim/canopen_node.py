@@ -11,6 +11,18 @@ id) the node serves ``sdo_channels`` extra SDO server channels
 a second writer) each use their own.  Faults (drop = no answer, delay,
 abort) are decided per SDO request before the server sees it.
 
+CiA 301 behaviour: on start (and after an NMT reset) the node sends its
+boot-up message (0x700 + id, one byte 0) and enters pre-operational; it
+produces heartbeats at the period of 0x1017; NMT start / stop / enter
+pre-operational / reset node / reset communication are obeyed, and in
+STOPPED the node answers no SDO at all (only NMT and heartbeat run).  0x1001
+(error register) has bit 0 set while the controller is in state fault.
+A reset node also resets the application (:meth:`Controller.restart`:
+staging and the lock are lost, the committed block stays).
+
+The block images (0x21FF staging, rw; 0x22FF active, ro) carry a whole copy
+of the settings block in one segmented SDO transfer.
+
 Use python-can's ``virtual`` interface for tests: it works inside one process
 only.  Never ``udp_multicast`` outside a private network namespace.
 """
@@ -29,6 +41,8 @@ from wormcam import registers as rg
 from .controller import Controller, Refusal
 
 _UPLOAD, _DOWNLOAD = 0x40, 0x20
+#: NMT command specifiers (CiA 301, 7.2.8.3.1)
+NMT_RESET_NODE, NMT_RESET_COMM = 0x81, 0x82
 #: receive-thread wake-up period: bounds how long stopping a network takes (canopen's default is 1 s)
 NOTIFIER_CYCLE_S = 0.05
 
@@ -65,9 +79,18 @@ class CanopenSimNode:
         self._timer: threading.Timer | None = None
         m = controller.map
         self._by_object = {(r.co_index, r.co_subindex): r for r in m.registers}
+        self._images = {(index, 0): copy for copy, index in m.canopen_image.items()}
+        #: boot-up messages sent (start and every NMT reset)
+        self.boot_ups = 0
 
     # ---------------------------------------------------------------- callbacks
     def _on_read(self, index, subindex, od):
+        if index == 0x1001:
+            return int(self.controller.state == "fault")     # bit 0: generic error
+        copy = self._images.get((index, subindex))
+        if copy is not None:
+            regs = self.controller.map.block(copy)
+            return rg.canonical_bytes(regs, self.controller.block_raws(copy))
         reg = self._by_object.get((index, subindex))
         if reg is None:
             return None            # standard objects: their OD default
@@ -77,6 +100,17 @@ class CanopenSimNode:
             raise SdoAbortedError(exc.error.sdo_abort) from None
 
     def _on_write(self, index, subindex, od, data):
+        copy = self._images.get((index, subindex))
+        if copy is not None:
+            try:
+                raws = rg.from_canonical_bytes(self.controller.map.block(copy), bytes(data))
+            except rg.ConfigError:
+                raise SdoAbortedError(0x06070010) from None    # length of service parameter does not match
+            try:
+                self.controller.write_block(copy, raws)
+            except Refusal as exc:
+                raise SdoAbortedError(exc.error.sdo_abort) from None
+            return
         reg = self._by_object.get((index, subindex))
         if reg is None:
             return
@@ -89,11 +123,18 @@ class CanopenSimNode:
         """Per-request fault decision in front of an SDO server channel."""
 
         def on_request(can_id, data, timestamp):
+            if self.node.nmt.state != "PRE-OPERATIONAL" and self.node.nmt.state != "OPERATIONAL":
+                return             # STOPPED (or initialising): SDO is not available (CiA 301, 7.3.2.2)
             ccs = data[0] & 0xE0
             if ccs in (_UPLOAD, _DOWNLOAD):
                 index, sub = struct.unpack_from("<HB", data, 1)
                 reg = self._by_object.get((index, sub))
-                address, count = (reg.address, reg.words) if reg else (rg.NO_ADDRESS, 1)
+                copy = self._images.get((index, sub))
+                if copy is not None:          # a block image covers its whole copy
+                    m = self.controller.map
+                    address, count = (m.staging_base if copy == "staging" else m.active_base), m.block_size
+                else:
+                    address, count = (reg.address, reg.words) if reg else (rg.NO_ADDRESS, 1)
                 d = self.controller.begin_request(ccs == _DOWNLOAD, address, count)
                 if d.action == "drop":
                     return
@@ -120,6 +161,7 @@ class CanopenSimNode:
         self.node.add_read_callback(self._on_read)
         self.node.add_write_callback(self._on_write)
         self.network.add_node(self.node)
+        self.network.subscribe(0, self._on_nmt)
         # route the default channel through the fault guard as well
         default = self.node.sdo
         self.network.unsubscribe(default.rx_cobid, default.on_request)
@@ -134,11 +176,35 @@ class CanopenSimNode:
         self._timer = threading.Timer(self.duration_s, self.stop)
         self._timer.daemon = True
         self._timer.start()
+        self._boot()
         return self
+
+    def _boot(self) -> None:
+        """Initialisation done: boot-up message, then pre-operational with the heartbeat of 0x1017."""
+        nmt = self.node.nmt
+        nmt.send_command(NMT_RESET_NODE)     # state initialising, sends the boot-up message (0x700 + id: 0)
+        self.boot_ups += 1
+        nmt.send_command(0x80)               # pre-operational; starts the heartbeat producer
+
+    def _on_nmt(self, can_id, data, timestamp):
+        """NMT resets: the node boots again (after canopen's NmtSlave has taken the state)."""
+        if len(data) < 2 or data[1] not in (0, self.node_id):
+            return
+        if data[0] in (NMT_RESET_NODE, NMT_RESET_COMM):
+            if data[0] == NMT_RESET_NODE:
+                self.controller.restart()    # the application too: staging and lock lost, active kept
+            threading.Thread(target=self._boot, daemon=True).start()   # not from the bus' receive thread
+
+    @property
+    def nmt_state(self) -> str:
+        return self.node.nmt.state
 
     def stop(self) -> None:
         if self._timer:
             self._timer.cancel()
+        if self.node is not None:
+            with suppress(Exception):
+                self.node.nmt.stop_heartbeat()
         if self.network is not None:
             with suppress(Exception):
                 self.network.disconnect()

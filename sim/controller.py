@@ -267,6 +267,18 @@ class Controller:
         with self._lock:
             return self._block_raws(self._staging)
 
+    def block_raws(self, copy: str) -> list[int]:
+        """Raw values of one copy of the block, read in one step."""
+        return self.staging_raws() if copy == "staging" else self.active_raws()
+
+    def write_block(self, copy: str, raws: list[int]) -> None:
+        """Write a whole copy (staging: under the lock) in one step, span by span of contiguous values."""
+        regs = self.map.block(copy)
+        with self._lock:
+            for run in rg.spans(regs, self.map.block_size):
+                k = regs.index(run[0])
+                self.write_words(run[0].address, rg.encode_words(run, raws[k:k + len(run)], self.word_order))
+
     def _refuse(self, name: str, address: int = rg.NO_ADDRESS, fault: bool = False) -> Refusal:
         err = self.map.error_by_name(name)
         self._set("status.error_code", err.code)

@@ -156,8 +156,14 @@ def test_push_counts_round_trips(rig, blocks):
         # ~1150 registers in FC16 <= 123 / FC3 <= 125 requests: far fewer trips than values
         assert res.round_trips < 60
     else:
-        # one SDO per value: written, read back from staging and from active
-        assert res.round_trips >= 3 * n
+        # the block copies go as one segmented transfer each; value by value (a controller without the
+        # block images) it is one SDO per value: written, read back from staging and from active
+        per_value = rig.link()
+        per_value.block_images = False
+        slow = push_block(per_value, blocks[1])
+        assert slow.round_trips >= 3 * n
+        assert res.round_trips * 10 <= slow.round_trips, (res.round_trips, slow.round_trips)
+        assert rig.controller.active_raws() == blocks[1].raws()
 
 
 def test_wrong_machine_is_refused_unless_forced(transport, blocks):
@@ -241,8 +247,8 @@ FAULTS = {
     "reject_commit": (lambda rig: dict(reject_commits=1), LinkProtocolError, "commit"),
     "restart_loses_staging": (lambda rig: dict(restart_on_commit=True), LinkProtocolError, "commit"),
     # a restart in the middle of the staging writes (request 6 of Modbus: header, status, lock and
-    # status take 4; CANopen reads value by value: 30 requests before the first staging write)
-    "restart_mid_staging": (lambda rig: dict(restart_after=6 if rig.modbus else 40),
+    # status take 4; CANopen reads header and status value by value: 30 requests, then the block image)
+    "restart_mid_staging": (lambda rig: dict(restart_after=6 if rig.modbus else 30),
                             LinkProtocolError, "write_staging"),
 }
 

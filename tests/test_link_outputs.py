@@ -24,8 +24,9 @@ def test_link_stage_pushes_over_both_transports(paper_design, tmp_path):
         assert t["read_back_identical"] and t["pull_generation"] == t["generation"]
     assert link["transports"]["canopen"]["generation"] == link["transports"]["modbus"]["generation"] + 1
     assert link["modbus_reads_canopen_push"]
-    # block writes: Modbus needs far fewer round trips than CANopen's one SDO per value
-    assert link["round_trip_ratio_canopen_to_modbus"] > 10
+    # CANopen moves each block copy as one segmented transfer (its block image), so its round trips are
+    # those of the header and status values read one by one: a few times Modbus', not 40 times
+    assert 1 < link["round_trip_ratio_canopen_to_modbus"] < 4
     # fixed point: lengths in 0.1 um, so no length is off by more than 0.05 um
     assert link["max_abs_roundoff_length_um"] <= 0.05 + 1e-9
     assert abs(link["differential"]["rational_arc_error_um"]) < 1e-3

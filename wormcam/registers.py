@@ -138,6 +138,8 @@ class RegisterMap:
     block_size: int
     max_passes: int
     canopen_base: dict
+    #: copy -> CANopen index of its block image (a DOMAIN holding :func:`canonical_bytes` of the copy)
+    canopen_image: dict
     enums: dict
     error_codes: tuple[ErrorCode, ...]
     registers: tuple[Register, ...]
@@ -347,7 +349,9 @@ def parse_map(text: str, source: str = "<registers>") -> RegisterMap:
         source=source, version=(m["version_major"], m["version_minor"]), word_order=m["word_order"],
         machine_id=data["machine"]["id"], machine_model=data["machine"]["model"],
         staging_base=m["staging_base"], active_base=m["active_base"], block_size=block_size,
-        max_passes=m["max_passes"], canopen_base=co_base, enums=enums, error_codes=errs,
+        max_passes=m["max_passes"], canopen_base=co_base,
+        canopen_image={c: i + m.get("canopen_image_offset", 0xFF) for c, i in co_base.items()},
+        enums=enums, error_codes=errs,
         registers=tuple(regs), _by_name=names)
 
 
@@ -476,6 +480,19 @@ def canonical_bytes(regs: Iterable[Register], raws: Iterable[int]) -> bytes:
     return b"".join(parts)
 
 
+def from_canonical_bytes(regs: Sequence[Register], data: bytes) -> list[int]:
+    """Raw values from :func:`canonical_bytes` (its inverse); a wrong length is a ConfigError."""
+    want = sum(2 * r.words for r in regs)
+    if len(data) != want:
+        raise ConfigError(f"block image: {len(data)} bytes, the block has {want}")
+    out, k = [], 0
+    for r in regs:
+        n = 2 * r.words
+        out.append(int.from_bytes(data[k:k + n], "big", signed=r.signed))
+        k += n
+    return out
+
+
 def block_crc(regs: Sequence[Register], raws: Sequence[int]) -> int:
     """CRC-32 of a settings block (see ``crc`` in the map's header comment)."""
     return zlib.crc32(canonical_bytes(regs, raws)) & 0xFFFFFFFF
@@ -490,6 +507,10 @@ _CO_TYPES = {"uint16": "UNSIGNED16", "int16": "INTEGER16", "enum": "UNSIGNED16",
 DEVICE_TYPE = 0x00000000
 #: vendor id in 0x1018: unassigned (0 is "no vendor" in CiA's list)
 VENDOR_ID = 0
+#: CAN bit rates the controller supports, bit/s (the EDS's BaudRate_* keys)
+BAUD_RATES = (125_000, 250_000, 500_000, 1_000_000)
+#: default producer heartbeat time (0x1017), ms
+HEARTBEAT_MS = 500
 
 
 def object_dictionary(regmap: RegisterMap | None = None, sdo_channels: int = 0):
@@ -505,14 +526,42 @@ def object_dictionary(regmap: RegisterMap | None = None, sdo_channels: int = 0):
 
     regmap = regmap or load_map()
     od = odm.ObjectDictionary()
-    od.device_information.product_name = "wormcam controller"
-    od.device_information.vendor_name = "wormcam"
-    od.device_information.product_number = regmap.machine_model
+    info = od.device_information
+    info.product_name = "wormcam controller"
+    info.vendor_name = "wormcam"
+    info.vendor_number = VENDOR_ID
+    info.product_number = regmap.machine_model
+    info.revision_number = (regmap.version[0] << 16) | regmap.version[1]
+    info.order_code = f"wormcam-{regmap.machine_model}"
+    info.allowed_baudrates = set(BAUD_RATES)
+    info.simple_boot_up_master = False
+    info.simple_boot_up_slave = True          # boot-up message, NMT slave, heartbeat producer
+    info.granularity = 0                      # no PDO mapping: parameters travel by SDO only
+    info.dynamic_channels_supported = False
+    info.group_messaging = False
+    info.nr_of_RXPDO = 0
+    info.nr_of_TXPDO = 0
+    info.LSS_supported = False
+    # CiA 306 has no scaling key (Factor/Unit are python-canopen's): the resolutions go into [Comments]
+    lines = ["Generated from wormcam/data/registers.toml: do not edit.",
+             "Values are the map's fixed-point integers: engineering value = raw x resolution.",
+             f"Objects 0x{regmap.canopen_image['staging']:04X} / 0x{regmap.canopen_image['active']:04X} hold a "
+             "whole block copy as one DOMAIN (big-endian values in address order, the CRC-32's byte string).",
+             f"Active copy = staging object + 0x{regmap.canopen_base['active'] - regmap.canopen_base['staging']:X}."
+             " Resolution of each scaled object (index:sub name = raw x resolution unit):"]
+    for r, n in _collapse_arrays([r for r in regmap.registers if r.copy in (None, "staging")]):
+        if r.decimals or r.unit:
+            subs = f"{r.co_subindex}" if n == 1 else f"1..{n}"
+            lines.append(f"0x{r.co_index:04X}:{subs} {r.field.split('[')[0]} = raw x {r.scale:g} {r.unit}")
+    od.comments = "\n".join(lines)
 
-    def var(name, index, sub, dtype, access, default, description="", unit="", factor=1):
+    def var(name, index, sub, dtype, access, default, description="", unit="", factor=1, lo=None, hi=None):
         v = odm.ODVariable(name, index, sub)
         v.data_type = getattr(odm, dtype)
         v.access_type = access
+        if lo is not None:
+            v.min, v.max = lo, hi
+            default = min(max(default, lo), hi)   # a default outside the limits would be refused by tools
         v.default = default
         v.description = description
         v.unit = unit
@@ -521,6 +570,10 @@ def object_dictionary(regmap: RegisterMap | None = None, sdo_channels: int = 0):
         return v
 
     od.add_object(var("Device type", 0x1000, 0, "UNSIGNED32", "ro", DEVICE_TYPE))
+    od.add_object(var("Error register", 0x1001, 0, "UNSIGNED8", "ro", 0,
+                      "CiA 301 error register: bit 0 generic error (the controller is in state fault)"))
+    od.add_object(var("Producer heartbeat time", 0x1017, 0, "UNSIGNED16", "rw", HEARTBEAT_MS,
+                      "heartbeat period, ms (0: off)", "ms"))
     ident = odm.ODRecord("Identity object", 0x1018)
     ident.add_member(var("Number of entries", 0x1018, 0, "UNSIGNED8", "ro", 4))
     for sub, (name, value) in enumerate((("Vendor-ID", VENDOR_ID), ("Product code", regmap.machine_model),
@@ -548,13 +601,21 @@ def object_dictionary(regmap: RegisterMap | None = None, sdo_channels: int = 0):
                 obj = odm.ODRecord(label, r.co_index)
             objs[r.co_index] = obj
         leaf = r.field.split(".", 1)[1] if "." in r.field else r.field
+        if r.enum:
+            lo, hi = min(r.enum.values()), max(r.enum.values())
+        else:
+            lo, hi = round(r.minimum / r.scale), round(r.maximum / r.scale)
         obj.add_member(var(leaf, r.co_index, r.co_subindex, _CO_TYPES[r.type], r.access, 0,
-                           r.meaning, r.unit, r.scale))
+                           r.meaning, r.unit, r.scale, lo, hi))
     for index in sorted(objs):
         obj = objs[index]
         highest = max(obj.subindices)
         obj.add_member(var("Highest sub-index supported", index, 0, "UNSIGNED8", "ro", highest))
         od.add_object(obj)
+    for copy, index in regmap.canopen_image.items():
+        od.add_object(var(f"{copy} block image", index, 0, "DOMAIN", "rw" if copy == "staging" else "ro", b"",
+                          f"the whole {copy} block: each value big-endian two's complement of its width, in "
+                          "address order (the CRC-32's byte string)"))
     return od
 
 
@@ -575,11 +636,18 @@ def write_eds(path: str | Path, regmap: RegisterMap | None = None) -> Path:
     """Write the EDS file of the object dictionary to ``path``."""
     from canopen.objectdictionary import eds
 
+    import datetime
+
+    regmap = regmap or load_map()
     p = Path(path)
+    now = datetime.datetime.now(datetime.timezone.utc)
+    stamp = {"Date": now.strftime("%m-%d-%Y"), "Time": now.strftime("%I:%M%p")}   # CiA 306: mm-dd-yyyy, hh:mm(AM|PM)
     with p.open("w") as fh:
         eds.export_eds(object_dictionary(regmap), fh, file_info={
-            "FileName": p.name, "Description": "wormcam controller settings (generated from registers.toml)",
-            "CreatedBy": "wormcam"})
+            "FileName": p.name, "FileVersion": regmap.version[0], "FileRevision": regmap.version[1],
+            "EdsVersion": "4.0", "Description": "wormcam controller settings (generated from registers.toml)",
+            "CreationDate": stamp["Date"], "CreationTime": stamp["Time"], "CreatedBy": "wormcam",
+            "ModificationDate": stamp["Date"], "ModificationTime": stamp["Time"], "ModifiedBy": "wormcam"})
     return p
 
 

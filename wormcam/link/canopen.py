@@ -2,7 +2,13 @@
 
 Every value of the map is one manufacturer-specific object (0x2000..), the
 object dictionary is generated from the map (:func:`wormcam.registers.object_dictionary`),
-and every access is one expedited SDO transfer: a round trip.  SDO aborts
+and every access of a single value is one expedited SDO transfer: a round
+trip.  A whole copy of the settings block (the push's staging write and its
+two read-backs) goes as one segmented SDO transfer of the copy's block image
+(0x21FF / 0x22FF, a DOMAIN of the CRC's byte string), ~1/600 of the
+transfers; a controller without the images (abort 0x06020000) is served
+value by value.  The link listens to the node's heartbeat (0x700 + id) so
+a silent node is explained (a STOPPED node answers no SDO).  SDO aborts
 become :class:`~wormcam.errors.LinkProtocolError` naming the object, the
 register and the abort code's meaning (CiA 301 table 22); no answer within
 ``timeout_s`` is retried ``retries`` times, then :class:`~wormcam.errors.LinkTimeout`.
@@ -25,7 +31,8 @@ import canopen
 from canopen.sdo import SdoAbortedError, SdoClient, SdoCommunicationError
 
 from ..errors import ConfigError, LinkProtocolError, LinkTimeout
-from ..registers import Register, RegisterMap, object_dictionary, sdo_channel_cobids
+from ..registers import (Register, RegisterMap, canonical_bytes, from_canonical_bytes, object_dictionary,
+                         sdo_channel_cobids)
 from .base import Link, LinkConnectionError, annotate
 
 #: SDO abort codes (CiA 301, 7.2.4.3.17) this link explains
@@ -115,18 +122,30 @@ class CanopenLink(Link):
         logging.getLogger("canopen.sdo.client").setLevel(logging.CRITICAL)
         self.network.subscribe(tx, self.sdo.on_response)
         self._tx = tx
+        #: use the block images (cleared when the controller has none)
+        self.block_images = True
+        #: the node's NMT state from its last heartbeat / boot-up (None: none heard)
+        self.nmt_state: str | None = None
+        self.network.subscribe(0x700 + node_id, self._on_heartbeat)
 
     def describe(self) -> str:
         ch = f" sdo channel {self.sdo_channel}" if self.sdo_channel else ""
         return f"canopen {self.interface}:{self.channel} node {self.node_id}{ch}"
 
+    def _on_heartbeat(self, can_id, data, timestamp):
+        from canopen.nmt import NMT_STATES
+
+        if data:
+            self.nmt_state = NMT_STATES.get(data[0] & 0x7F, f"state {data[0] & 0x7F}")
+
     def close(self) -> None:
         if self.network is None:
             return
-        try:
-            self.network.unsubscribe(self._tx, self.sdo.on_response)
-        except (KeyError, ValueError):
-            pass
+        for cob, cb in ((self._tx, self.sdo.on_response), (0x700 + self.node_id, self._on_heartbeat)):
+            try:
+                self.network.unsubscribe(cob, cb)
+            except (KeyError, ValueError):
+                pass
         if self._own_network:
             try:
                 self.network.disconnect()
@@ -134,26 +153,64 @@ class CanopenLink(Link):
                 pass
         self.network = None
 
-    def _transfer(self, reg: Register, call, what: str, retry: bool = True):
+    def _transfer(self, reg: Register | str, call, what: str, retry: bool = True, obj: str = ""):
         attempts = self.retries + 1 if retry else 1
-        obj = f"0x{reg.co_index:04X}:{reg.co_subindex}"
+        name = reg if isinstance(reg, str) else reg.name
+        obj = obj or f"0x{reg.co_index:04X}:{reg.co_subindex}"
         for attempt in range(attempts):
             self.round_trips += 1
             try:
                 return call()
             except SdoAbortedError as exc:
                 raise annotate(LinkProtocolError(
-                    f"{what} {reg.name} (object {obj}): SDO abort 0x{exc.code:08X} "
+                    f"{what} {name} (object {obj}): SDO abort 0x{exc.code:08X} "
                     f"({SDO_ABORTS.get(exc.code, 'unknown abort code')}) from {self.describe()}"),
-                    register=reg.name, error_code=f"sdo_abort_0x{exc.code:08X}", refused=True) from None
+                    register=name, error_code=f"sdo_abort_0x{exc.code:08X}", refused=True) from None
             except SdoCommunicationError as exc:
                 last = exc
-        hint = (" (python-can's virtual bus only reaches nodes in this same process)"
-                if self.interface == "virtual" else "")
-        raise annotate(LinkTimeout(f"{what} {reg.name} (object {obj}): {last} within {self.timeout_s:g} s, "
-                                   f"{attempts} attempt(s), from {self.describe()}{hint}"), register=reg.name)
+        if self.nmt_state == "STOPPED":
+            hint = (f" (its heartbeat says NMT state STOPPED: a stopped node answers no SDO; send NMT "
+                    f"start or enter pre-operational to node {self.node_id})")
+        elif self.interface == "virtual":
+            hint = " (python-can's virtual bus only reaches nodes in this same process)"
+        else:
+            hint = "" if self.nmt_state else " (no heartbeat heard from the node either)"
+        raise annotate(LinkTimeout(f"{what} {name} (object {obj}): {last} within {self.timeout_s:g} s, "
+                                   f"{attempts} attempt(s), from {self.describe()}{hint}"), register=name)
+
+    def _whole_copy(self, regs: Sequence[Register]) -> str | None:
+        """The copy whose whole block ``regs`` starts with (the push's block transfers), else None."""
+        if not self.block_images or not regs or regs[0].copy is None:
+            return None
+        block = self.map.block(regs[0].copy)
+        return regs[0].copy if tuple(regs[:len(block)]) == block else None
+
+    def _image(self, copy: str, call, what: str):
+        index = self.map.canopen_image[copy]
+        try:
+            return self._transfer(f"{copy} block image", call, what, obj=f"0x{index:04X}:0")
+        except LinkProtocolError as exc:
+            if exc.error_code != "sdo_abort_0x06020000":
+                raise
+            self.block_images = False          # a controller without the images: value by value
+            return None
 
     def read_raw(self, regs: Sequence[Register]) -> list[int]:
+        copy = self._whole_copy(regs)
+        if copy is not None:
+            n = len(self.map.block(copy))
+            with self._mutex:
+                if self.network is None:
+                    raise LinkConnectionError(f"{self.describe()}: link closed")
+                index = self.map.canopen_image[copy]
+                data = self._image(copy, lambda: self.sdo.upload(index, 0), "read")
+            if data is not None:
+                try:
+                    raws = from_canonical_bytes(regs[:n], bytes(data))
+                except ConfigError as exc:
+                    raise annotate(LinkProtocolError(f"read {copy} block image from {self.describe()}: {exc}"),
+                                   register=f"{copy} block image") from None
+                return raws + (self.read_raw(regs[n:]) if len(regs) > n else [])
         out = []
         with self._mutex:
             if self.network is None:
@@ -165,6 +222,19 @@ class CanopenLink(Link):
         return out
 
     def write_raw(self, regs: Sequence[Register], raws: Sequence[int], retry: bool = True) -> None:
+        copy = self._whole_copy(regs)
+        if copy is not None:
+            n = len(self.map.block(copy))
+            data = canonical_bytes(regs[:n], raws[:n])
+            index = self.map.canopen_image[copy]
+            with self._mutex:
+                if self.network is None:
+                    raise LinkConnectionError(f"{self.describe()}: link closed")
+                done = self._image(copy, lambda: self.sdo.download(index, 0, data) or True, "write")
+            if done:
+                if len(regs) > n:
+                    self.write_raw(regs[n:], raws[n:], retry)
+                return
         with self._mutex:
             if self.network is None:
                 raise LinkConnectionError(f"{self.describe()}: link closed")

@@ -6,7 +6,7 @@ the file in step with ``registers.toml``.
 
 from __future__ import annotations
 
-from ..registers import RegisterMap, load_map, markdown_table
+from ..registers import HEARTBEAT_MS, RegisterMap, load_map, markdown_table
 
 INTRO = """\
 # The controller link: register map, push protocol, error codes
@@ -40,9 +40,26 @@ controller's store (`sim/`), the CANopen object dictionary and EDS file
   the push reports both errors (the rational's is ~1e-16 deg/mm).
 * CANopen: every value is one object of the manufacturer range (index:subindex
   in the table): one record per group and copy, one array per depth table,
-  the raw fixed-point integer as the object's value (the EDS's `Factor` is the
-  resolution).  The active copy's objects are those of the staging copy
-  + 0x100.
+  the raw fixed-point integer as the object's value.  The resolutions are
+  listed in the EDS's `[Comments]` (CiA 306 has no scaling key; python-canopen
+  also reads `Factor`/`Unit`), the limits are `LowLimit`/`HighLimit` in raw
+  units.  The active copy's objects are those of the staging copy + 0x100.
+  Each copy also exists whole as one DOMAIN, its **block image**
+  (0x{img_s:04X} staging, rw; 0x{img_a:04X} active, ro): the CRC's byte string
+  below.  The push writes and reads the block through them, one segmented SDO
+  transfer per copy instead of one expedited transfer per value (25x fewer
+  SDO transfers, 1.7x fewer CAN frames: `benchmarks/bench_link.py`).
+* CANopen node (CiA 301): 0x1000 device type, 0x1001 error register (bit 0
+  while the controller is in `fault`), 0x1017 producer heartbeat time
+  (default {hb} ms), 0x1018 identity (vendor 0, product = machine model,
+  revision = map version major << 16 | minor, serial = machine id).  The node
+  sends its boot-up message (0x700 + node id, one byte 0) on start and after
+  every NMT reset, then enters pre-operational; it obeys NMT start, stop,
+  enter pre-operational, reset node (which also restarts the application:
+  staging and the lock are lost, the committed block stays) and reset
+  communication.  **In STOPPED it answers no SDO**; the link then reports the
+  state it heard in the heartbeat.  Bit rates in the EDS: 125, 250, 500 and
+  1000 kbit/s.
 * CRC-32 (zlib / IEEE 802.3) over the block's values in address order, each as
   big-endian two's complement bytes of its width: independent of word order
   and transport.
@@ -72,7 +89,8 @@ what came back, and the push's outcome, below):
    `status.lock_timeout` after its last use.  Staging and the CRC are only
    writable under the lock.
 3. `write_staging`: the block, in FC16 requests of at most 123 registers
-   (CANopen: one expedited SDO per value); gaps are never written.
+   (CANopen: one segmented SDO download of the staging block image); gaps are
+   never written.
 4. `write_crc`: `command.staging_crc`.
 5. `verify_staging`: read staging and CRC back (FC3 <= 125), compare.
 6. `commit`: `command.command = token << 16 | 2`.  The controller checks the
@@ -261,5 +279,7 @@ def registers_document(regmap: RegisterMap | None = None) -> str:
     m = regmap or load_map()
     where = {"staging_cd": m.reg("staging.hobbing.centre_distance_mm").address,
              "active_cd": m.reg("active.hobbing.centre_distance_mm").address}
-    return (INTRO + "## Register map\n\n" + markdown_table(m) + "\n" + PROTOCOL + ERRORS.format(**where)
+    intro = INTRO.replace("{img_s:04X}", f"{m.canopen_image['staging']:04X}").replace(
+        "{img_a:04X}", f"{m.canopen_image['active']:04X}").replace("{hb}", str(HEARTBEAT_MS))
+    return (intro + "## Register map\n\n" + markdown_table(m) + "\n" + PROTOCOL + ERRORS.format(**where)
             + REAL.format(**where) + RTU.format(**where, **_rtu_figures(m)))
