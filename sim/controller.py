@@ -395,6 +395,10 @@ class Controller:
             self._owner = token
             self._lock_expiry = time.monotonic() + self.lock_timeout_s
             self._staged = False
+            # a fresh staging copy per lock: a compact push writes only what is not zero (map 1.1)
+            s0 = self.map.staging_base
+            self.words[s0:s0 + self.map.block_size] = [0] * self.map.block_size
+            self._set("command.staging_crc", 0)
             self._set("status.lock_owner", token)
             self._set("status.error_code", 0)
             self._set("status.error_address", rg.NO_ADDRESS)

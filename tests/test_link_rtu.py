@@ -324,8 +324,14 @@ def test_push_traffic_on_the_line_is_as_documented(slave, block):
     with ModbusRtuLink(line.add_port(), **LINE, timeout_s=0.5) as link:
         res = push_block(link, block)
     # the slave's commit_delay_s is 0: the first status poll of the wait sees the new generation
-    want = rtu_push_traffic(M)
+    want = rtu_push_traffic(M, block)
     assert res.round_trips == want["requests"]
+    # the compact block: the paper design (151 passes per cutter: its depth tables are mostly full) sends
+    # 719 of the block's 1115 registers; the whole block (7533 bytes before, 4.3 s at 19200 8E1) stays
+    # the documented worst case
+    full = rtu_push_traffic(M)
+    assert full["request_bytes"] + full["answer_bytes"] >= 7533
+    assert 4 * (want["request_bytes"] + want["answer_bytes"]) < 3 * (full["request_bytes"] + full["answer_bytes"])
     # every byte the bridge carried, both ways: frames exactly as sized, nothing repeated or lost
     assert (line.bytes_to_server, line.bytes_to_clients) == (want["request_bytes"], want["answer_bytes"])
 

@@ -133,6 +133,8 @@ class Link(ABC):
     transport = "link"
     #: True when one read_raw of a small group is one request, so the status block is read atomically
     atomic_group_reads = True
+    #: write and read back only the block's non-zero runs (lock clears staging; the CRC covers the rest)
+    compact_block = False
 
     def __init__(self, regmap: RegisterMap | None = None, token: int | None = None):
         self.map = regmap or load_map()
@@ -269,8 +271,41 @@ def _compare(link: Link, regs: Sequence[Register], want: Sequence[int], got: Seq
                 stage=stage, register=r.name, expected=w, got=g)
 
 
-def _verify_active(link: Link, raws: Sequence[int], crc: int, generation: int) -> Status:
-    """Prove the active block is this push's: generation + 1, this link still holding the lock, block and CRC."""
+#: a run of zero values this long (registers) or longer is left out of a compact push: shorter ones cost
+#: less to send than the extra request (RTU: 17 bytes of FC16 frames, 13 of FC3)
+COMPACT_MIN_ZERO_RUN = 8
+
+
+def compact_registers(regs: Sequence[Register], raws: Sequence[int]) -> list[Register]:
+    """``regs`` without the runs of contiguous zero values of :data:`COMPACT_MIN_ZERO_RUN` registers or more."""
+    keep: list[Register] = []
+    run: list[Register] = []
+
+    def flush():
+        if run and sum(r.words for r in run) < COMPACT_MIN_ZERO_RUN:
+            keep.extend(run)
+        run.clear()
+
+    for r, v in zip(regs, raws, strict=True):
+        if v == 0 and (not run or run[-1].end == r.address):
+            run.append(r)
+            continue
+        flush()
+        if v == 0:
+            run.append(r)
+        else:
+            keep.append(r)
+    flush()
+    return sorted(keep, key=lambda r: r.address)
+
+
+def _verify_active(link: Link, raws: Sequence[int], crc: int, generation: int,
+                   fields: Sequence[str] | None = None) -> Status:
+    """Prove the active block is this push's: generation + 1, this link still holding the lock, block and CRC.
+
+    ``fields`` (a compact push): read back only these values; the controller's
+    ``active_crc`` over the whole block covers the rest.
+    """
     st = link.status()
     want = [("status.active_generation", generation, st.generation), ("status.lock_owner", link.token, st.lock_owner)]
     for name, w, g in want:
@@ -279,6 +314,10 @@ def _verify_active(link: Link, raws: Sequence[int], crc: int, generation: int) -
                 f"push stage verify_active: {name}={g}, expected {w}"), stage="verify_active", register=name,
                 expected=w, got=g)
     active = link.map.block("active")
+    if fields is not None:
+        want = dict(zip((r.field for r in active), raws))
+        active = [link.map.block_reg("active", f) for f in fields]
+        raws = [want[f] for f in fields]
     _compare(link, active, raws, link.read_raw(active), "verify_active")
     st = link.status()
     if (st.active_crc, st.generation) != (crc, generation):
@@ -323,7 +362,7 @@ def _release(link: Link) -> bool:
 
 
 def _settle(link: Link, exc: LinkError, *, commit_sent: bool, locked: bool, before: Status | None,
-            raws, crc: int, timeout_s: float, poll_s: float) -> tuple[str, str, Status | None]:
+            raws, crc: int, timeout_s: float, poll_s: float, fields=None) -> tuple[str, str, Status | None]:
     """After a failure: the outcome (``not_committed``/``unknown``/``committed``), a note, the final status.
 
     ``not_committed`` is claimed only when the commit was never sent or the
@@ -338,7 +377,7 @@ def _settle(link: Link, exc: LinkError, *, commit_sent: bool, locked: bool, befo
             st = link.status()
             if g0 is not None and st.generation != g0 or st.state == "committing":
                 st = _wait_generation(link, g0, timeout_s, poll_s)
-                st = _verify_active(link, raws, crc, (g0 + 1) & 0xFFFFFFFF)
+                st = _verify_active(link, raws, crc, (g0 + 1) & 0xFFFFFFFF, fields)
                 return "committed", "verified on a second look", st
         except LinkError as again:
             return "unknown", (f"outcome unknown: the commit was sent but could not be verified ({again}); "
@@ -405,6 +444,7 @@ def push_block(link: Link, block: EncodedBlock, *, machine_id: int | None = None
     locked = commit_sent = False
     before: Status | None = None
     hdr: dict = {}
+    fields = None
 
     def mark(name):
         stage_s[name] = time.perf_counter() - t0 - sum(stage_s.values())
@@ -450,7 +490,11 @@ def push_block(link: Link, block: EncodedBlock, *, machine_id: int | None = None
         mark("lock")
 
         stage = "write_staging"
-        link.write_raw(staging, raws)
+        # compact: the lock cleared staging, so long runs of zeros need not travel (the CRC proves them)
+        written = compact_registers(staging, raws) if link.compact_block else list(staging)
+        fields = [r.field for r in written] if link.compact_block else None
+        w_raws = [block.raw[r.field] for r in written]
+        link.write_raw(written, w_raws)
         mark("write_staging")
         stage = "write_crc"
         crc_reg = m.reg("command.staging_crc")
@@ -458,8 +502,8 @@ def push_block(link: Link, block: EncodedBlock, *, machine_id: int | None = None
         mark("write_crc")
 
         stage = "verify_staging"
-        back = link.read_raw(list(staging) + [crc_reg])
-        _compare(link, list(staging) + [crc_reg], raws + [block.crc], back, stage)
+        back = link.read_raw(written + [crc_reg])
+        _compare(link, written + [crc_reg], w_raws + [block.crc], back, stage)
         mark("verify_staging")
 
         stage = "commit"
@@ -472,13 +516,14 @@ def push_block(link: Link, block: EncodedBlock, *, machine_id: int | None = None
         _wait_generation(link, before.generation, commit_timeout_s, poll_s)
         mark("wait_generation")
         stage = "verify_active"
-        st = _verify_active(link, raws, block.crc, (before.generation + 1) & 0xFFFFFFFF)
+        st = _verify_active(link, raws, block.crc, (before.generation + 1) & 0xFFFFFFFF, fields)
         mark("verify_active")
         note = ""
     except LinkError as exc:
         err = exc if getattr(exc, "stage", None) else _explain_refusal(link, exc, stage)
         outcome, note, st = _settle(link, err, commit_sent=commit_sent, locked=locked, before=before, raws=raws,
-                                    crc=block.crc, timeout_s=commit_timeout_s, poll_s=poll_s)
+                                    crc=block.crc, timeout_s=commit_timeout_s, poll_s=poll_s,
+                                    fields=fields)
         if outcome != "committed":
             final = type(err)(f"{err}; {note}")
             for name in ("stage", "register", "expected", "got", "error_code", "refused"):

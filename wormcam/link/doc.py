@@ -92,7 +92,8 @@ what came back, and the push's outcome, below):
    (CANopen: one segmented SDO download of the staging block image); gaps are
    never written.
 4. `write_crc`: `command.staging_crc`.
-5. `verify_staging`: read staging and CRC back (FC3 <= 125), compare.
+5. `verify_staging`: read staging and CRC back (FC3 <= 125), compare (a
+   compact RTU push reads back what it wrote).
 6. `commit`: `command.command = token << 16 | 2`.  The controller checks the
    lock, that no cycle runs, that something was staged, the CRC and its axis
    limits, then copies staging to active atomically, with `active_crc` and
@@ -237,11 +238,18 @@ serial keys); unit id, timeout, retries and word order come from the job's
    turnaround.  A 125-register answer is {frame_max} bytes of 11 bits (8E1):
    {t19200_ms:.0f} ms at 19200 bit/s, {t9600_ms:.0f} ms at 9600 bit/s, so the
    default 1 s suffices from 9600 bit/s up; at 1200 bit/s give 3 s or more.
-3. Time of a push: {requests} requests, {request_bytes} bytes to the controller and
-   {answer_bytes} bytes back (counted on the line in `tests/test_link_rtu.py`);
-   at 11 bits a byte that is {push19200_s:.1f} s at 19200 bit/s and {push115200_s:.2f} s at
-   115200 bit/s on the wire, plus 3.5 character times between frames and the
-   controller's turnaround for each request.
+3. Time of a push: over RTU the push is **compact**: the lock clears the
+   staging copy, so runs of 8 or more zero registers (unused depth-table
+   entries) are neither written nor read back; the commit's CRC over the
+   whole block proves they are zero, and `active_crc` proves the active copy.
+   The whole block (the worst case, no zeros) is {requests} requests,
+   {request_bytes} bytes to the controller and {answer_bytes} bytes back
+   (counted on the line in `tests/test_link_rtu.py`); at 11 bits a byte that
+   is {push19200_s:.1f} s at 19200 bit/s and {push115200_s:.2f} s at 115200 bit/s on the
+   wire, plus 3.5 character times between frames and the controller's
+   turnaround for each request.  The paper design (151 passes per cutter)
+   sends 719 of the 1115 registers: 5096 bytes, 2.9 s at 19200 8E1
+   (`benchmarks/bench_link_rtu.py`).
 4. Push, pull, and check with an independent RTU master:
 
        wormcam push job.toml --rtu /dev/ttyUSB0:19200 --parity E --unit 1

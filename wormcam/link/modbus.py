@@ -101,8 +101,11 @@ def write_plan(regs: Sequence[Register], limit: int = MAX_WRITE_REGISTERS) -> li
     return spans(sorted(regs, key=lambda r: r.address), limit)
 
 
-def rtu_push_traffic(regmap: RegisterMap) -> dict:
+def rtu_push_traffic(regmap: RegisterMap, block=None) -> dict:
     """Frames and bytes of one push over RTU when nothing fails and the first status poll sees the commit.
+
+    ``block`` (an EncodedBlock): the compact push of that block; None: the
+    whole block travels (the worst case: no run of zeros).
 
     RTU frame sizes (address, function, ..., CRC-16): FC3 request 8 bytes,
     answer 5 + 2n; FC16 request 9 + 2n, answer 8.  The push's requests are
@@ -115,11 +118,17 @@ def rtu_push_traffic(regmap: RegisterMap) -> dict:
     dict
         ``requests``, ``request_bytes`` (master to slave), ``answer_bytes``.
     """
+    from .base import compact_registers
+
     m = regmap
+    staging = list(m.block("staging"))
+    if block is not None:
+        staging = compact_registers(staging, [block.raw[r.field] for r in staging])
+    active = [m.block_reg("active", r.field) for r in staging]
     reads = [m.group("header"), m.group("status"), m.group("status"),
-             list(m.block("staging")) + [m.reg("command.staging_crc")], m.group("status"), m.group("status"),
-             m.block("active"), m.group("status")]
-    writes = [[m.reg("command.command")], list(m.block("staging")), [m.reg("command.staging_crc")],
+             staging + [m.reg("command.staging_crc")], m.group("status"), m.group("status"),
+             active, m.group("status")]
+    writes = [[m.reg("command.command")], staging, [m.reg("command.staging_crc")],
               [m.reg("command.command")], [m.reg("command.command")]]
     requests = request_bytes = answer_bytes = 0
     for regs in reads:
@@ -361,6 +370,8 @@ class ModbusRtuLink(ModbusClientLink):
 
     transport = "modbus-rtu"
     unit_ids = range(1, 248)
+    #: the slow line: send and read back only the block's non-zero runs (see wormcam.link.base.compact_registers)
+    compact_block = True
 
     def __init__(self, device: str, baudrate: int = RTU_DEFAULTS["baudrate"], parity: str = RTU_DEFAULTS["parity"],
                  stopbits: int = RTU_DEFAULTS["stopbits"],
