@@ -199,6 +199,7 @@ def test_cli_three_outcomes_and_empty_pull(capsys, blocks):
     try:
         addr = f"127.0.0.1:{rig.server.port}"
         # a controller that never committed: pull says so, with its own exit code, and decodes nothing
+        assert pull(rig.link()).empty
         rc, out, err = _run(capsys, "pull", "--modbus", addr)
         assert rc == PULL_EMPTY_EXIT == 5 and out == ""
         assert "no settings committed" in err and addr in err and "machine 0x574D0001" in err
@@ -209,7 +210,7 @@ def test_cli_three_outcomes_and_empty_pull(capsys, blocks):
                             r"\(machine 0x574D0001 model 1 map 1\.1\): generation 1, CRC 0x[0-9A-F]{8}, "
                             r"writer token \d+\n", err), err
         rc, out, err = _run(capsys, "pull", "--modbus", addr)
-        assert rc == 0 and "pulled generation 1" in err and addr in err
+        assert rc == 0 and "pulled generation 1" in err and addr in err and not pull(rig.link()).empty
         # not committed: another writer holds the lock
         other = rig.link(token=4321)
         other.command("lock")

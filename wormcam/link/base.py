@@ -117,6 +117,11 @@ class PullResult:
     attempts: int
     round_trips: int
 
+    @property
+    def empty(self) -> bool:
+        """The controller never committed settings (generation 0): ``values`` are its zeros, not settings."""
+        return self.generation == 0
+
 
 class Link(ABC):
     """A connection to one controller, speaking the register map.
@@ -477,11 +482,11 @@ def push_block(link: Link, block: EncodedBlock, *, machine_id: int | None = None
 
         # lock first, then read the generation: nobody else can commit from here on
         stage = "lock"
+        locked = True        # from here a failure gives the lock back (an abort from a non-owner is ignored)
         try:
             link.command("lock")
         except LinkProtocolError as exc:
             raise _lock_refusal(link, exc) from exc
-        locked = True
         before = link.status()
         if before.lock_owner != link.token:
             raise annotate(LinkVerificationError(
