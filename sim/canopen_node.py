@@ -21,7 +21,10 @@ A reset node also resets the application (:meth:`Controller.restart`:
 staging and the lock are lost, the committed block stays).
 
 The block images (0x21FF staging, rw; 0x22FF active, ro) carry a whole copy
-of the settings block in one segmented SDO transfer.
+of the settings block in one SDO transfer: segmented, or for a download SDO
+block transfer (CiA 301, 7.2.4.3.9: up to :data:`BLOCK_SIZE` segments per
+confirmation, CRC-16 checked), which canopen's SdoServer does not implement
+and this node does in front of it.
 
 Use python-can's ``virtual`` interface for tests: it works inside one process
 only.  Never ``udp_multicast`` outside a private network namespace.
@@ -29,6 +32,7 @@ only.  Never ``udp_multicast`` outside a private network namespace.
 
 from __future__ import annotations
 
+import binascii
 import struct
 import threading
 from contextlib import suppress
@@ -41,6 +45,9 @@ from wormcam import registers as rg
 from .controller import Controller, Refusal
 
 _UPLOAD, _DOWNLOAD = 0x40, 0x20
+_BLOCK_DOWNLOAD, _ABORT = 0xC0, 0x80
+#: segments per block of an SDO block download (CiA 301 allows 1..127)
+BLOCK_SIZE = 127
 #: NMT command specifiers (CiA 301, 7.2.8.3.1)
 NMT_RESET_NODE, NMT_RESET_COMM = 0x81, 0x82
 #: receive-thread wake-up period: bounds how long stopping a network takes (canopen's default is 1 s)
@@ -119,13 +126,79 @@ class CanopenSimNode:
         except Refusal as exc:
             raise SdoAbortedError(exc.error.sdo_abort) from None
 
+    def _abort(self, server: SdoServer, index: int, sub: int, code: int) -> None:
+        server._index, server._subindex = index, sub
+        server.abort(code)
+
+    def _block_frame(self, server: SdoServer, bd: dict, data: bytes) -> bool:
+        """One frame of a block download in progress; False when the transfer is over."""
+        index, sub = bd["index"], bd["sub"]
+        if data[0] == _ABORT and not bd["ended"] or (data[0] & 0xE0) == _ABORT and bd["ended"]:
+            return False                                       # the client aborted
+        if bd["ended"]:
+            if data[0] & 0xE3 != _BLOCK_DOWNLOAD | 1:          # end block download request expected
+                self._abort(server, index, sub, 0x05040001)
+                return False
+            payload = bytes(bd["buf"][:len(bd["buf"]) - ((data[0] >> 2) & 7)])
+            if bd["crc"] and binascii.crc_hqx(payload, 0) != struct.unpack_from("<H", data, 1)[0]:
+                self._abort(server, index, sub, 0x05040004)    # CRC error
+                return False
+            if bd["size"] is not None and len(payload) != bd["size"]:
+                self._abort(server, index, sub, 0x06070010)
+                return False
+            try:
+                self.node.set_data(index, sub, payload, check_writable=True)
+            except SdoAbortedError as exc:
+                self._abort(server, index, sub, exc.code)
+                return False
+            server.send_response(bytes([0xA1, 0, 0, 0, 0, 0, 0, 0]))
+            return False
+        seq, last = data[0] & 0x7F, bool(data[0] & 0x80)
+        if seq == bd["seq"] + 1:                              # out of sequence: dropped, the ack says where
+            bd["seq"] = seq
+            bd["buf"] += data[1:8]
+            bd["ended"] = last
+        if last or seq >= BLOCK_SIZE:
+            server.send_response(bytes([0xA2, bd["seq"], BLOCK_SIZE, 0, 0, 0, 0, 0]))
+            bd["seq"] = 0
+        return True
+
     def _guard(self, server: SdoServer):
-        """Per-request fault decision in front of an SDO server channel."""
+        """Per-request fault decision in front of an SDO server channel (and its block downloads)."""
+        block: dict = {}
 
         def on_request(can_id, data, timestamp):
             if self.node.nmt.state != "PRE-OPERATIONAL" and self.node.nmt.state != "OPERATIONAL":
+                block.clear()
                 return             # STOPPED (or initialising): SDO is not available (CiA 301, 7.3.2.2)
+            if block:
+                if not self._block_frame(server, block, data):
+                    block.clear()
+                return
             ccs = data[0] & 0xE0
+            if ccs == _BLOCK_DOWNLOAD and not data[0] & 1:     # initiate block download
+                index, sub = struct.unpack_from("<HB", data, 1)
+                copy = self._images.get((index, sub))
+                m = self.controller.map
+                address = (m.staging_base if copy == "staging" else m.active_base) if copy else rg.NO_ADDRESS
+                d = self.controller.begin_request(True, address, m.block_size if copy else 1)
+                if d.action == "drop":
+                    return
+                if d.action == "exception":
+                    self._abort(server, index, sub, d.sdo_abort)
+                    return
+                try:
+                    if not self.node._find_object(index, sub).writable:
+                        raise SdoAbortedError(0x06010002)
+                except SdoAbortedError as exc:
+                    self._abort(server, index, sub, exc.code)
+                    return
+                size = struct.unpack_from("<L", data, 4)[0] if data[0] & 0x02 else None
+                block.update(index=index, sub=sub, buf=bytearray(), seq=0, size=size, crc=bool(data[0] & 0x04),
+                             ended=False)
+                # server CRC support (bit 2), initiate response, block size
+                server.send_response(bytes([0xA4, data[1], data[2], sub, BLOCK_SIZE, 0, 0, 0]))
+                return
             if ccs in (_UPLOAD, _DOWNLOAD):
                 index, sub = struct.unpack_from("<HB", data, 1)
                 reg = self._by_object.get((index, sub))

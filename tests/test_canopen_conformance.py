@@ -165,12 +165,24 @@ def test_block_image_is_one_transfer_and_is_checked(bus, eds_path):
         assert c.staging_raws() == block.raws()
         # the CRC of the image is the staging CRC the push writes: the image is the CRC's byte string
         assert zlib.crc32(bytes(node.sdo.upload(image, 0))) == block.crc
-        # a push moves each copy in one transfer; value by value is >= 10x more transfers
+        # a push moves each copy in one transfer (the staging write by SDO block download); value by value
+        # is >= 10x more SDO transfers and ~2x the CAN frames (counted by the raw listener)
+        f0 = len(sniffer.frames)
         res = push_block(link, block)
+        time.sleep(0.05)
+        f1 = len(sniffer.frames)
+        assert link.block_download and c.history[-1] == (res.generation, block.crc, link.token)
         slow = CanopenLink("virtual", channel, node_id=NODE, network=net)
         slow.block_images = False
         res_slow = push_block(slow, block)
+        time.sleep(0.05)
+        f2 = len(sniffer.frames)
         assert res.round_trips * 10 <= res_slow.round_trips, (res.round_trips, res_slow.round_trips)
+        assert 1.8 * (f1 - f0) < f2 - f1, (f1 - f0, f2 - f1)
+        # block download segments: 7 bytes each, one confirmation per 127 (not one per segment)
+        rx = [d for _, cob, d in sniffer.frames[f0:f1] if cob == 0x600 + NODE]
+        tx = [d for _, cob, d in sniffer.frames[f0:f1] if cob == 0x580 + NODE]
+        assert len(rx) - len(tx) >= len(data) // 7 - 10, (len(rx), len(tx))
 
 
 # ------------------------------------------------------------------ the EDS, INI level (CiA 306)

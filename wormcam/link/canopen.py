@@ -124,6 +124,8 @@ class CanopenLink(Link):
         self._tx = tx
         #: use the block images (cleared when the controller has none)
         self.block_images = True
+        #: write a block image by SDO block download (cleared when the node refuses it: segmented then)
+        self.block_download = True
         #: the node's NMT state from its last heartbeat / boot-up (None: none heard)
         self.nmt_state: str | None = None
         self.network.subscribe(0x700 + node_id, self._on_heartbeat)
@@ -227,10 +229,25 @@ class CanopenLink(Link):
             n = len(self.map.block(copy))
             data = canonical_bytes(regs[:n], raws[:n])
             index = self.map.canopen_image[copy]
+            def put():
+                if self.block_download:
+                    try:
+                        with self.sdo.open(index, 0, "wb", block_transfer=True, size=len(data), buffering=0) as f:
+                            view = memoryview(data)
+                            while view:
+                                view = view[f.write(view):]
+                        return True
+                    except SdoAbortedError as exc:
+                        if exc.code != 0x05040001:      # a node without block transfer: segmented instead
+                            raise
+                        self.block_download = False
+                self.sdo.download(index, 0, data)
+                return True
+
             with self._mutex:
                 if self.network is None:
                     raise LinkConnectionError(f"{self.describe()}: link closed")
-                done = self._image(copy, lambda: self.sdo.download(index, 0, data) or True, "write")
+                done = self._image(copy, put, "write")
             if done:
                 if len(regs) > n:
                     self.write_raw(regs[n:], raws[n:], retry)

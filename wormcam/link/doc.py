@@ -46,9 +46,11 @@ controller's store (`sim/`), the CANopen object dictionary and EDS file
   units.  The active copy's objects are those of the staging copy + 0x100.
   Each copy also exists whole as one DOMAIN, its **block image**
   (0x{img_s:04X} staging, rw; 0x{img_a:04X} active, ro): the CRC's byte string
-  below.  The push writes and reads the block through them, one segmented SDO
-  transfer per copy instead of one expedited transfer per value (25x fewer
-  SDO transfers, 1.7x fewer CAN frames: `benchmarks/bench_link.py`).
+  below.  The push writes and reads the block through them: the staging write
+  is one SDO block download (127 segments per confirmation, CRC-16; a node
+  without block transfer gets a segmented download), each read-back one
+  segmented upload, instead of one expedited transfer per value: 25x fewer
+  SDO transfers, 2x fewer CAN frames (`benchmarks/bench_link.py`).
 * CANopen node (CiA 301): 0x1000 device type, 0x1001 error register (bit 0
   while the controller is in `fault`), 0x1017 producer heartbeat time
   (default {hb} ms), 0x1018 identity (vendor 0, product = machine model,
@@ -89,7 +91,7 @@ what came back, and the push's outcome, below):
    `status.lock_timeout` after its last use.  Staging and the CRC are only
    writable under the lock.
 3. `write_staging`: the block, in FC16 requests of at most 123 registers
-   (CANopen: one segmented SDO download of the staging block image); gaps are
+   (CANopen: one SDO block download of the staging block image); gaps are
    never written.
 4. `write_crc`: `command.staging_crc`.
 5. `verify_staging`: read staging and CRC back (FC3 <= 125), compare (a
