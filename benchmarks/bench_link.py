@@ -6,8 +6,8 @@ paper design's settings with the complete all-or-nothing protocol
 
 * over Modbus TCP in FC16/FC3 requests of up to 123/125 registers (the link's default),
 * over Modbus TCP with one value (at most two registers) per request -- the baseline,
-* over CANopen SDO with each block copy as one transfer of its block image (staging written by SDO block
-  download, read back by segmented upload; the link's default),
+* over CANopen SDO with each block copy as one transfer of its block image (SDO block download and
+  upload; the link's default),
 * over CANopen SDO with one expedited transfer per value -- the CANopen baseline (the link before the images),
 
 and prints the median push time, the round trips (SDO transfers for CANopen), the CAN frames on the
@@ -89,11 +89,11 @@ def main() -> int:
     print(f"{'transport':48s} {'push ms':>9s} {'round trips':>12s} {'CAN frames':>11s}")
     print(f"{'modbus, block requests (FC16<=123, FC3<=125)':48s} {t_block * 1e3:9.1f} {n_block:12.0f}")
     print(f"{'modbus, one value per request (baseline)':48s} {t_single * 1e3:9.1f} {n_single:12.0f}")
-    print(f"{'canopen SDO, block images (block download)':48s} {t_co * 1e3:9.1f} {n_co:12.0f} {f_co:11.0f}")
+    print(f"{'canopen SDO, block images (block transfer)':48s} {t_co * 1e3:9.1f} {n_co:12.0f} {f_co:11.0f}")
     print(f"{'canopen SDO, one value per transfer (baseline)':48s} {t_cos * 1e3:9.1f} {n_cos:12.0f} {f_cos:11.0f}")
     print(f"ratio one-at-a-time / block: time {t_single / t_block:.1f}x, round trips {n_single / n_block:.1f}x")
     print(f"ratio canopen per value / block images: SDO transfers {n_cos / n_co:.1f}x, time {t_cos / t_co:.1f}x, "
-          f"CAN frames {f_cos / f_co:.2f}x (the segmented read-backs confirm every 7-byte segment)")
+          f"CAN frames {f_cos / f_co:.2f}x")
     print(f"ratio canopen block images / modbus block: time {t_co / t_block:.1f}x, round trips {n_co / n_block:.1f}x")
     return 0
 

@@ -21,9 +21,9 @@ A reset node also resets the application (:meth:`Controller.restart`:
 staging and the lock are lost, the committed block stays).
 
 The block images (0x21FF staging, rw; 0x22FF active, ro) carry a whole copy
-of the settings block in one SDO transfer: segmented, or for a download SDO
-block transfer (CiA 301, 7.2.4.3.9: up to :data:`BLOCK_SIZE` segments per
-confirmation, CRC-16 checked), which canopen's SdoServer does not implement
+of the settings block in one SDO transfer: segmented, or SDO block transfer
+(CiA 301, 7.2.4.3.9-16: up to 127 segments per confirmation, CRC-16
+checked), download and upload, which canopen's SdoServer does not implement
 and this node does in front of it.
 
 Use python-can's ``virtual`` interface for tests: it works inside one process
@@ -35,6 +35,7 @@ from __future__ import annotations
 import binascii
 import struct
 import threading
+import time
 from contextlib import suppress
 
 import canopen
@@ -45,9 +46,11 @@ from wormcam import registers as rg
 from .controller import Controller, Refusal
 
 _UPLOAD, _DOWNLOAD = 0x40, 0x20
-_BLOCK_DOWNLOAD, _ABORT = 0xC0, 0x80
+_BLOCK_DOWNLOAD, _BLOCK_UPLOAD, _ABORT = 0xC0, 0xA0, 0x80
 #: segments per block of an SDO block download (CiA 301 allows 1..127)
 BLOCK_SIZE = 127
+#: a block download silent this long is dropped (the client's SDO timeout has long passed), s
+BLOCK_TIMEOUT_S = 1.0
 #: NMT command specifiers (CiA 301, 7.2.8.3.1)
 NMT_RESET_NODE, NMT_RESET_COMM = 0x81, 0x82
 #: receive-thread wake-up period: bounds how long stopping a network takes (canopen's default is 1 s)
@@ -163,17 +166,89 @@ class CanopenSimNode:
             bd["seq"] = 0
         return True
 
+    @staticmethod
+    def _send_block(server: SdoServer, up: dict) -> None:
+        """The next block of a block upload: segments seq 1..n, the last of the data flagged 0x80."""
+        data, pos = up["data"], up["pos"]
+        up["sent"] = []
+        for seq in range(1, up["blksize"] + 1):
+            chunk = data[pos:pos + 7]
+            pos += 7
+            last = pos >= len(data)
+            server.send_response(bytes([seq | (0x80 if last else 0)]) + chunk.ljust(7, b"\0"))
+            up["sent"].append(chunk)
+            if last:
+                break
+
+    def _upload_frame(self, server: SdoServer, up: dict, data: bytes) -> bool:
+        """One client frame of a block upload in progress; False when the transfer is over."""
+        if data[0] & 0xE0 == _ABORT:
+            return False
+        cs = data[0] & 0x03
+        if data[0] & 0xE0 != _BLOCK_UPLOAD:
+            self._abort(server, up["index"], up["sub"], 0x05040001)
+            return False
+        if cs == 3 and not up["started"]:                   # start upload
+            up["started"] = True
+            self._send_block(server, up)
+            return True
+        if cs == 2:                                          # block acknowledged up to ackseq
+            acked, blksize = data[1], data[2] or 1
+            up["pos"] += sum(len(c) for c in up["sent"][:acked])
+            up["blksize"] = min(blksize, 127)
+            if up["pos"] >= len(up["data"]):
+                n = (7 - len(up["data"]) % 7) % 7 if up["data"] else 7
+                crc = binascii.crc_hqx(up["data"], 0)
+                server.send_response(bytes([0xC1 | (n << 2)]) + struct.pack("<H", crc) + bytes(5))
+            else:
+                self._send_block(server, up)
+            return True
+        return cs != 1                                       # 1: the client's end: done
+
     def _guard(self, server: SdoServer):
-        """Per-request fault decision in front of an SDO server channel (and its block downloads)."""
+        """Per-request fault decision in front of an SDO server channel (and its block transfers)."""
         block: dict = {}
+        up: dict = {}
 
         def on_request(can_id, data, timestamp):
             if self.node.nmt.state != "PRE-OPERATIONAL" and self.node.nmt.state != "OPERATIONAL":
                 block.clear()
+                up.clear()
                 return             # STOPPED (or initialising): SDO is not available (CiA 301, 7.3.2.2)
+            now = time.monotonic()
+            if block and now - block["last"] > BLOCK_TIMEOUT_S:
+                block.clear()      # the client went away mid-transfer (SDO protocol timeout)
             if block:
+                block["last"] = now
                 if not self._block_frame(server, block, data):
                     block.clear()
+                return
+            if up and (data[0] & 0xE0 == _ABORT or (data[0] & 0xE0 == _BLOCK_UPLOAD and data[0] & 0x03)):
+                if not self._upload_frame(server, up, data):
+                    up.clear()
+                return
+            up.clear()             # any other request ends an unfinished upload
+            ccs = data[0] & 0xE0
+            if ccs == _BLOCK_UPLOAD:                           # initiate block upload
+                index, sub = struct.unpack_from("<HB", data, 1)
+                copy = self._images.get((index, sub))
+                m = self.controller.map
+                address = (m.staging_base if copy == "staging" else m.active_base) if copy else rg.NO_ADDRESS
+                d = self.controller.begin_request(False, address, m.block_size if copy else 1)
+                if d.action == "drop":
+                    return
+                if d.action == "exception":
+                    self._abort(server, index, sub, d.sdo_abort)
+                    return
+                try:
+                    payload = bytes(self.node.get_data(index, sub, check_readable=True))
+                except SdoAbortedError as exc:
+                    self._abort(server, index, sub, exc.code)
+                    return
+                up.update(index=index, sub=sub, data=payload, pos=0, blksize=min(data[4] or 1, 127), sent=[],
+                          started=False)
+                # server CRC support, size indicated, initiate response; the size
+                server.send_response(bytes([0xC6, data[1], data[2], sub]) + struct.pack("<L", len(payload)))
                 return
             ccs = data[0] & 0xE0
             if ccs == _BLOCK_DOWNLOAD and not data[0] & 1:     # initiate block download
@@ -195,7 +270,7 @@ class CanopenSimNode:
                     return
                 size = struct.unpack_from("<L", data, 4)[0] if data[0] & 0x02 else None
                 block.update(index=index, sub=sub, buf=bytearray(), seq=0, size=size, crc=bool(data[0] & 0x04),
-                             ended=False)
+                             ended=False, last=time.monotonic())
                 # server CRC support (bit 2), initiate response, block size
                 server.send_response(bytes([0xA4, data[1], data[2], sub, BLOCK_SIZE, 0, 0, 0]))
                 return

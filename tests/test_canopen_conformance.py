@@ -178,11 +178,15 @@ def test_block_image_is_one_transfer_and_is_checked(bus, eds_path):
         time.sleep(0.05)
         f2 = len(sniffer.frames)
         assert res.round_trips * 10 <= res_slow.round_trips, (res.round_trips, res_slow.round_trips)
-        assert 1.8 * (f1 - f0) < f2 - f1, (f1 - f0, f2 - f1)
-        # block download segments: 7 bytes each, one confirmation per 127 (not one per segment)
+        assert 2.5 * (f1 - f0) < f2 - f1, (f1 - f0, f2 - f1)
+        # block transfers: 7-byte segments, one confirmation per 127 segments (not one per segment):
+        # the staging download is confirmed by the node (0xA2 from it), both read-backs by the link
         rx = [d for _, cob, d in sniffer.frames[f0:f1] if cob == 0x600 + NODE]
         tx = [d for _, cob, d in sniffer.frames[f0:f1] if cob == 0x580 + NODE]
-        assert len(rx) - len(tx) >= len(data) // 7 - 10, (len(rx), len(tx))
+        blocks_per_copy = -(-(-(-len(data) // 7)) // 127)         # ceil(ceil(bytes / 7) / 127) = 3
+        assert sum(d[0] == 0xA2 for d in tx) == blocks_per_copy
+        assert sum(d[0] == 0xA2 for d in rx) == 2 * blocks_per_copy
+        assert len(rx) + len(tx) < 4 * len(data) // 7
 
 
 # ------------------------------------------------------------------ the EDS, INI level (CiA 306)

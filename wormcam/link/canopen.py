@@ -4,10 +4,11 @@ Every value of the map is one manufacturer-specific object (0x2000..), the
 object dictionary is generated from the map (:func:`wormcam.registers.object_dictionary`),
 and every access of a single value is one expedited SDO transfer: a round
 trip.  A whole copy of the settings block (the push's staging write and its
-two read-backs) goes as one segmented SDO transfer of the copy's block image
-(0x21FF / 0x22FF, a DOMAIN of the CRC's byte string), ~1/600 of the
-transfers; a controller without the images (abort 0x06020000) is served
-value by value.  The link listens to the node's heartbeat (0x700 + id) so
+two read-backs) goes as one SDO block transfer of the copy's block image
+(0x21FF / 0x22FF, a DOMAIN of the CRC's byte string) instead of ~570
+expedited ones; a node without block transfer (abort 0x05040001) gets a
+segmented transfer, a controller without the images (abort 0x06020000) is
+served value by value.  The link listens to the node's heartbeat (0x700 + id) so
 a silent node is explained (a STOPPED node answers no SDO).  SDO aborts
 become :class:`~wormcam.errors.LinkProtocolError` naming the object, the
 register and the abort code's meaning (CiA 301 table 22); no answer within
@@ -124,8 +125,9 @@ class CanopenLink(Link):
         self._tx = tx
         #: use the block images (cleared when the controller has none)
         self.block_images = True
-        #: write a block image by SDO block download (cleared when the node refuses it: segmented then)
+        #: move a block image by SDO block transfer (cleared when the node refuses it: segmented then)
         self.block_download = True
+        self.block_upload = True
         #: the node's NMT state from its last heartbeat / boot-up (None: none heard)
         self.nmt_state: str | None = None
         self.network.subscribe(0x700 + node_id, self._on_heartbeat)
@@ -205,7 +207,19 @@ class CanopenLink(Link):
                 if self.network is None:
                     raise LinkConnectionError(f"{self.describe()}: link closed")
                 index = self.map.canopen_image[copy]
-                data = self._image(copy, lambda: self.sdo.upload(index, 0), "read")
+
+                def get():
+                    if self.block_upload:
+                        try:
+                            with self.sdo.open(index, 0, "rb", block_transfer=True, buffering=0) as f:
+                                return f.readall()
+                        except SdoAbortedError as exc:
+                            if exc.code != 0x05040001:  # a node without block transfer: segmented instead
+                                raise
+                            self.block_upload = False
+                    return self.sdo.upload(index, 0)
+
+                data = self._image(copy, get, "read")
             if data is not None:
                 try:
                     raws = from_canonical_bytes(regs[:n], bytes(data))

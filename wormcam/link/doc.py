@@ -46,11 +46,12 @@ controller's store (`sim/`), the CANopen object dictionary and EDS file
   units.  The active copy's objects are those of the staging copy + 0x100.
   Each copy also exists whole as one DOMAIN, its **block image**
   (0x{img_s:04X} staging, rw; 0x{img_a:04X} active, ro): the CRC's byte string
-  below.  The push writes and reads the block through them: the staging write
-  is one SDO block download (127 segments per confirmation, CRC-16; a node
-  without block transfer gets a segmented download), each read-back one
-  segmented upload, instead of one expedited transfer per value: 25x fewer
-  SDO transfers, 2x fewer CAN frames (`benchmarks/bench_link.py`).
+  below.  The push writes and reads the block through them, by SDO block
+  transfer (download for the staging write, upload for both read-backs; 127
+  segments per confirmation, CRC-16; a node without block transfer, abort
+  0x05040001, gets segmented transfers) instead of one expedited transfer
+  per value: 25x fewer SDO transfers, 3x fewer CAN frames, ~5x less time
+  (`benchmarks/bench_link.py`).
 * CANopen node (CiA 301): 0x1000 device type, 0x1001 error register (bit 0
   while the controller is in `fault`), 0x1017 producer heartbeat time
   (default {hb} ms), 0x1018 identity (vendor 0, product = machine model,
