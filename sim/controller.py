@@ -391,6 +391,7 @@ class Controller:
             raise self._refuse("bad_command", self.map.reg("command.command").address)
         if code == CMD["lock"]:
             if self._lock_held() and self._owner != token:
+                self._set("status.lock_refused_owner", self._owner)
                 raise self._refuse("locked_by_other")
             self._owner = token
             self._lock_expiry = time.monotonic() + self.lock_timeout_s

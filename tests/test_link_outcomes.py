@@ -37,9 +37,9 @@ def _outcome(result) -> str:
 
 # ------------------------------------------------------------------ two writers, many rounds
 
-@pytest.mark.parametrize("transport, rounds", [("modbus", 200), ("canopen", 40)])
+@pytest.mark.parametrize("transport, rounds", [("modbus", 200), ("canopen", 100)])
 def test_concurrent_writers_outcomes_match_the_controller_history(transport, rounds, blocks):
-    """200 rounds over Modbus TCP (40 over CANopen: one SDO per value, ~0.3 s a push)."""
+    """200 rounds over Modbus TCP (100 over CANopen, ~0.1 s a push)."""
     rig = Rig(transport, Controller(commit_delay_s=0.005))
     rng = random.Random(11)
     try:
@@ -80,7 +80,8 @@ def test_concurrent_writers_outcomes_match_the_controller_history(transport, rou
                     if res.stage == "lock":
                         # the refused writer is told who holds the lock and when it expires
                         other = writers[1 - i].token
-                        assert re.search(rf"held by writer token {other} .* expires in \d+\.\d s", str(res)), res
+                        assert re.search(rf"(held|was held) by writer token {other} .*expires in \d+\.\d s",
+                                         str(res)), res
             assert "unknown" not in outcomes, [str(r) for r in results]
             assert "committed" in outcomes, [str(r) for r in results]
             tally["both"] += outcomes.count("committed") == 2

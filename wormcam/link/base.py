@@ -79,6 +79,7 @@ class Status:
     active_crc: int
     requests: int
     lock_expires_in_s: float = 0.0
+    lock_refused_owner: int = 0
 
     def as_dict(self) -> dict:
         return dict(self.__dict__)
@@ -199,7 +200,7 @@ class Link(ABC):
             lock_owner=raw["lock_owner"], cycle_running=bool(raw["cycle_running"]),
             lock_timeout_s=raw["lock_timeout"] / 10, generation=raw["active_generation"],
             active_crc=raw["active_crc"], requests=raw["requests"],
-            lock_expires_in_s=raw.get("lock_expires_in", 0) / 10)
+            lock_expires_in_s=raw.get("lock_expires_in", 0) / 10, lock_refused_owner=raw.get("lock_refused_owner", 0))
 
     def read_settings(self, copy: str = "active") -> dict:
         """Field -> raw value of one copy of the block (one read, not generation-checked)."""
@@ -264,6 +265,15 @@ def _lock_refusal(link: Link, exc: LinkError) -> LinkError:
             f"{st.lock_timeout_s:g} s); push again after it")
         return annotate(e, stage="lock", register="status.lock_owner", expected=0, got=st.lock_owner,
                         error_code=st.error_name, refused=True)
+    if st.lock_refused_owner and st.lock_refused_owner != link.token:
+        # the holder finished between the refusal and this status read
+        e = LinkProtocolError(
+            f"push stage lock: controller refused: locked_by_other: the staging lock was held by writer token "
+            f"{st.lock_refused_owner} (this push is token {link.token}), which has given it back since "
+            f"(lock now {'free' if not st.lock_owner else f'held by token {st.lock_owner}'}, expires in "
+            f"{st.lock_expires_in_s:.1f} s); push again")
+        return annotate(e, stage="lock", register="status.lock_refused_owner", expected=0,
+                        got=st.lock_refused_owner, error_code="locked_by_other", refused=True)
     return _explain_refusal(link, exc, "lock")
 
 

@@ -87,8 +87,9 @@ what came back, and the push's outcome, below):
 2. `lock`: write `command.command = token << 16 | 1` (lock) in one request,
    then read the status: the generation the push builds on is read **under
    the lock**.  A second writer is refused (`locked_by_other`) while one holds
-   the lock, and told the holder's token (`status.lock_owner`) and when the
-   lock expires (`status.lock_expires_in`); the lock expires
+   the lock, and told the holder's token (`status.lock_owner`, or
+   `status.lock_refused_owner` when the holder has given it back since) and
+   when the lock expires (`status.lock_expires_in`); the lock expires
    `status.lock_timeout` after its last use.  Staging and the CRC are only
    writable under the lock.
 3. `write_staging`: the block, in FC16 requests of at most 123 registers
