@@ -205,6 +205,16 @@ class CanopenSimNode:
             return True
         return cs != 1                                       # 1: the client's end: done
 
+    def _block_initiate(self, server: SdoServer, index: int, sub: int, write: bool) -> bool:
+        """The fault decision for a block transfer's initiate (a block image covers its whole copy)."""
+        copy = self._images.get((index, sub))
+        m = self.controller.map
+        address = (m.staging_base if copy == "staging" else m.active_base) if copy else rg.NO_ADDRESS
+        d = self.controller.begin_request(write, address, m.block_size if copy else 1)
+        if d.action == "exception":
+            self._abort(server, index, sub, d.sdo_abort)
+        return d.action not in ("drop", "exception")     # a delay is served at once: block frames must not wait
+
     def _guard(self, server: SdoServer):
         """Per-request fault decision in front of an SDO server channel (and its block transfers)."""
         block: dict = {}
@@ -231,14 +241,7 @@ class CanopenSimNode:
             ccs = data[0] & 0xE0
             if ccs == _BLOCK_UPLOAD:                           # initiate block upload
                 index, sub = struct.unpack_from("<HB", data, 1)
-                copy = self._images.get((index, sub))
-                m = self.controller.map
-                address = (m.staging_base if copy == "staging" else m.active_base) if copy else rg.NO_ADDRESS
-                d = self.controller.begin_request(False, address, m.block_size if copy else 1)
-                if d.action == "drop":
-                    return
-                if d.action == "exception":
-                    self._abort(server, index, sub, d.sdo_abort)
+                if not self._block_initiate(server, index, sub, write=False):
                     return
                 try:
                     payload = bytes(self.node.get_data(index, sub, check_readable=True))
@@ -253,14 +256,7 @@ class CanopenSimNode:
             ccs = data[0] & 0xE0
             if ccs == _BLOCK_DOWNLOAD and not data[0] & 1:     # initiate block download
                 index, sub = struct.unpack_from("<HB", data, 1)
-                copy = self._images.get((index, sub))
-                m = self.controller.map
-                address = (m.staging_base if copy == "staging" else m.active_base) if copy else rg.NO_ADDRESS
-                d = self.controller.begin_request(True, address, m.block_size if copy else 1)
-                if d.action == "drop":
-                    return
-                if d.action == "exception":
-                    self._abort(server, index, sub, d.sdo_abort)
+                if not self._block_initiate(server, index, sub, write=True):
                     return
                 try:
                     if not self.node._find_object(index, sub).writable:

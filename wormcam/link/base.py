@@ -257,23 +257,20 @@ def _lock_refusal(link: Link, exc: LinkError) -> LinkError:
         st = link.status()
     except LinkError:
         return _explain_refusal(link, exc, "lock")
-    if st.lock_owner and st.lock_owner != link.token:
+    holder, since = st.lock_owner, ""
+    if not (holder and holder != link.token):
+        # the holder gave the lock back between the refusal and this status read: the controller kept who it was
+        holder = st.lock_refused_owner
+        since = (f", which has given it back since (lock now "
+                 f"{'free' if not st.lock_owner else f'held by token {st.lock_owner}'})")
+    if holder and holder != link.token:
         e = LinkProtocolError(
             f"push stage lock: controller refused: error_code {st.error_code} ({st.error_name}): the staging "
-            f"lock is held by writer token {st.lock_owner} (this push is token {link.token}) and expires in "
-            f"{st.lock_expires_in_s:.1f} s unless that writer uses it again (lock timeout "
-            f"{st.lock_timeout_s:g} s); push again after it")
-        return annotate(e, stage="lock", register="status.lock_owner", expected=0, got=st.lock_owner,
-                        error_code=st.error_name, refused=True)
-    if st.lock_refused_owner and st.lock_refused_owner != link.token:
-        # the holder finished between the refusal and this status read
-        e = LinkProtocolError(
-            f"push stage lock: controller refused: locked_by_other: the staging lock was held by writer token "
-            f"{st.lock_refused_owner} (this push is token {link.token}), which has given it back since "
-            f"(lock now {'free' if not st.lock_owner else f'held by token {st.lock_owner}'}, expires in "
-            f"{st.lock_expires_in_s:.1f} s); push again")
-        return annotate(e, stage="lock", register="status.lock_refused_owner", expected=0,
-                        got=st.lock_refused_owner, error_code="locked_by_other", refused=True)
+            f"lock {'was' if since else 'is'} held by writer token {holder} (this push is token {link.token})"
+            f"{since} and expires in {st.lock_expires_in_s:.1f} s unless used again (lock timeout "
+            f"{st.lock_timeout_s:g} s); push again{'' if since else ' after it'}")
+        return annotate(e, stage="lock", register="status.lock_owner", expected=0, got=holder,
+                        error_code="locked_by_other", refused=True)
     return _explain_refusal(link, exc, "lock")
 
 
