@@ -75,7 +75,7 @@ def test_readme_documents_every_job_key_from_the_schema():
 
 
 def test_design_json_values_are_the_papers_and_signs_follow_the_hand(tmp_path):
-    """Not only the keys: the paper's figures (ZE-model.md) and the signs a left-hand set flips."""
+    """Not only the keys: the paper's figures (docs/model.md) and the signs a left-hand set flips."""
     data = json.loads(wormcam("design", "--json").stdout)
     w = data["worm"]
     paper = {"lead_mm": 8 * 3.141592653589793, "screw_parameter_mm": 4.0, "lead_angle_deg": 5.7106,

@@ -94,7 +94,7 @@ def test_values_out_of_bounds_are_refused_in_one_line(job, tmp_path, command, ov
 
 def test_fanuc_honours_the_ratio_word_limit(job, tmp_path):
     res = wormcam("hob", job({"hobbing.ratio_word_limit": 10}), "--dialect", "fanuc", "-o", str(tmp_path))
-    one_line_error(res, "ratio=1/30", "word limit 10", "fanuc")
+    one_line_error(res, "ratio=-1/30", "word limit 10", "fanuc")
     assert not list(tmp_path.glob("*.nc"))
 
 

@@ -1,6 +1,6 @@
 """The ZE (ZI, involute) worm: cutters, flanks and normals (eqs 1-9 of the seed).
 
-Frames and signs (see ``shared/model/ZE-model.md``)
+Frames and signs (see ``docs/model.md``)
 ---------------------------------------------------
 The worm frame S2 has z along the worm axis.  A thread is cut by two
 straight-edged cutters, each in a plane parallel to the xz plane and tangent to
