@@ -109,6 +109,15 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         Key("ratio_word_limit", (int,), 2**31 - 1, "", "largest integer the controller takes in a ratio numerator/denominator"),
         Key("mode", (str,), "radial", "", "infeed of the main job's hobbing program", ("radial", "tangential")),
     ),
+    "tca": (
+        Key("flank", (str,), "right", "", "loaded wheel flank (the worm's driving flank is the opposite one)", ("right", "left")),
+        Key("centre_distance_mm", _NUM, 0.0, "mm", "centre distance error dA of the assembly, |dA| <= 0.5 mm"),
+        Key("shaft_angle_deg", _NUM, 0.0, "deg", "shaft angle error d(gamma) of the assembly, |d(gamma)| <= 0.5 deg"),
+        Key("wheel_axial_mm", _NUM, 0.0, "mm", "wheel axial offset dz2 along the wheel axis, |dz2| <= 2 mm"),
+        Key("worm_axial_mm", _NUM, 0.0, "mm", "worm axial offset dz1 along the worm axis (a pure phase of the TE), |dz1| <= 50 mm"),
+        Key("steps", (int,), 200, "", "worm rotation steps over one mesh cycle (2*pi/z1), 8..5000"),
+        Key("elastic_approach_mm", _NUM, 0.00632, "mm", "elastic approach of the contact ellipses (marking-compound film), 0 < value <= 0.05 mm"),
+    ),
     "controller": (
         Key("machine_id", (int,), 0, "", "identity the controller must report (header.machine_id); 0: the register map's [machine] id; a push to another machine is refused unless forced"),
         Key("modbus", (str,), "127.0.0.1:502", "", "Modbus TCP HOST:PORT of the controller"),
@@ -211,6 +220,17 @@ class ControllerSpec:
 
 
 @dataclass(frozen=True)
+class TcaSpec:
+    flank: str
+    centre_distance_mm: float
+    shaft_angle_deg: float
+    wheel_axial_mm: float
+    worm_axial_mm: float
+    steps: int
+    elastic_approach_mm: float
+
+
+@dataclass(frozen=True)
 class JobSpec:
     """A resolved job file, every key present (defaults filled in)."""
 
@@ -222,10 +242,11 @@ class JobSpec:
     lathe: LatheSpec
     hobbing: HobbingSpec
     controller: ControllerSpec
+    tca: TcaSpec | None = None
 
 
 _SECTIONS = {"worm": WormSpec, "wheel": WheelSpec, "hob": HobSpec, "lathe": LatheSpec, "hobbing": HobbingSpec,
-             "controller": ControllerSpec}
+             "controller": ControllerSpec, "tca": TcaSpec}
 
 
 def _resolve_section(source: str, section: str, table: dict) -> dict:
