@@ -22,6 +22,7 @@ STAGES: tuple[str, ...] = (
     "wormcam.program_outputs:write_programs",
     "wormcam.link_outputs:write_link",
     "wormcam.dryrun_outputs:write_dryrun",
+    "wormcam.tca_outputs:write_tca_stage",
     "wormcam.html_report:write_html",
 )
 

@@ -154,7 +154,9 @@ def check_tca_values(values: dict) -> None:
         if key not in values:
             continue
         v = values[key]
-        if not lo <= v <= hi:
+        if key == "steps":
+            check_steps(v)
+        elif not lo <= v <= hi:
             raise ConfigError(bound_message(f"tca.{key}", v, f"must lie in [{lo:g}, {hi:g}] {unit} ({why})", unit))
 
 
