@@ -273,16 +273,22 @@ def gap_rotation(mesh: Mesh, r3, phi1, iters: int = 12, with_radius: bool = Fals
         ra = _phi1_frame(mesh, wheel_to_fixed(mesh, p3[i], base[i] + delta), p1[i])
         return worm_axial_gap(mesh, ra)
 
+    # chord method: the slope of the gap against the rotation hardly changes over the few arc-seconds
+    # the solve moves, so it is measured once (forward difference) and reused; one evaluation a step
+    g0, _ = gap(active, d)
+    g1, _ = gap(active, d + h)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope = (g1 - g0) / h
     for _ in range(iters):
-        g0, _ = gap(active, d[active])
-        g1, _ = gap(active, d[active] + h)
         with np.errstate(divide="ignore", invalid="ignore"):
-            step = np.clip(-g0 * h / (g1 - g0), -0.02, 0.02)
+            step = np.clip(-g0 / slope, -0.02, 0.02)
         step = np.where(np.isfinite(step), step, 0.0)
         d[active] += step
-        active = active[np.abs(g0) > 1e-12]
+        keep = np.abs(g0) > 1e-12
+        active, slope = active[keep], slope[keep]
         if not active.size:
             break
+        g0, _ = gap(active, d[active])
     g0, r = gap(slice(None), d)
     ok = (np.abs(g0) < 1e-9) & (r >= mesh.worm.r_ded - 1e-9) & (r <= mesh.worm.r_add + 1e-9)
     out = np.where(ok, d, np.nan).reshape(shape)
@@ -421,7 +427,7 @@ def _jacobian(fun, x, *args):
     return f[0], np.moveaxis(jac, 0, -1)
 
 
-def newton(fun, x, args, tol: float = SOLVE_TOL_MM, max_iter: int = 30, step_max=_STEP_MAX):
+def newton(fun, x, args, tol: float = SOLVE_TOL_MM, max_iter: int = 14, step_max=_STEP_MAX):
     """Vectorised damped Newton on square systems fun(x, *args) = 0; returns x, converged, residual."""
     x = np.array(x, float)
     n = x.shape[0]
@@ -557,6 +563,22 @@ def _start(mesh: Mesh, phi1, teeth, sample: FlankSample, j, key_s):
     return np.stack([u, psi, u_h, t_h, phi2], axis=-1), turn
 
 
+def initial_guess(mesh: Mesh, phi1, teeth, sample: FlankSample):
+    """Start of every (step, tooth) pair: the sample point that closes first.
+
+    Returns x0 (steps, teeth, 5), the worm thread turns (steps, teeth) and
+    whether the worm reaches the tooth at all (steps, teeth).
+    """
+    phi1 = np.asarray(phi1, float)
+    key, s = _sample_gaps(mesh, phi1, teeth, sample)
+    j = np.argmin(key, axis=-1)
+    kmin = np.take_along_axis(key, j[..., None], -1)[..., 0]
+    shape = kmin.shape
+    x0, turn = _start(mesh, np.broadcast_to(phi1[:, None], shape), np.broadcast_to(np.asarray(teeth)[None, :], shape),
+                      sample, j, np.where(np.isfinite(kmin), s * kmin, 0.0))
+    return x0, turn, np.isfinite(kmin)
+
+
 EDGES = ("worm tip", "wheel root", "wheel tip", "face +", "face -")
 
 
@@ -574,6 +596,11 @@ def solve_pairs(mesh: Mesh, phi1, teeth=None, sample: FlankSample | None = None)
     phi1 = np.atleast_1d(np.asarray(phi1, float))
     teeth = teeth_in_reach(mesh) if teeth is None else np.asarray(teeth)
     sample = flank_sample(mesh) if sample is None else sample
+    if phi1.size > 16:  # a coarse pass first: only the teeth the worm reaches (and their neighbours)
+        pre = np.linspace(phi1.min(), phi1.max(), 9)
+        k_pre, _ = _sample_gaps(mesh, pre, teeth, sample)
+        hit = np.isfinite(k_pre).any(axis=(0, 2))
+        teeth = teeth[hit | np.roll(hit, 1) | np.roll(hit, -1)]
     key, s, r_worm = _sample_gaps(mesh, phi1, teeth, sample, with_radius=True)
     used = np.isfinite(key).any(axis=(0, 2))  # teeth the worm reaches at some step
     if not used.any():
@@ -593,12 +620,17 @@ def solve_pairs(mesh: Mesh, phi1, teeth=None, sample: FlankSample | None = None)
     status = np.full((n_s, n_t), STATUS_NONE, dtype=object)
     res_all = np.full((n_s, n_t), np.inf)
 
+    x_int = np.full((n_s, n_t, 5), np.nan)
+    conv_int = np.zeros((n_s, n_t), bool)
+
     def attempt(mask, fun, starts, turn, name):
         a, b = np.nonzero(mask)
         if not a.size:
             return
         ang = tooth_angles(mesh, tt[a, b])
         x, conv, res = newton(fun, starts[a, b], (p1[a, b], ang, turn[a, b]))
+        if name == "":
+            x_int[a, b], conv_int[a, b] = x, conv
         k_new = s * (x[:, 4] - nominal_phi2(mesh, p1[a, b]))
         ok = conv & (_boundary_violation(mesh, x, except_=name) == "") & (k_new <= kmin[a, b] + slack)
         better = ok & (k_new < best[a, b])
@@ -618,35 +650,39 @@ def solve_pairs(mesh: Mesh, phi1, teeth=None, sample: FlankSample | None = None)
             break
         src = np.roll(xs, 1, axis=0).copy()
         dphi = p1 - np.roll(p1, 1, axis=0)
-        src[..., 1] += 0.0
         src[..., 4] += mesh.ratio * dphi
         attempt(fail & nb, interior, np.where(np.isfinite(src), src, x0), np.roll(turns, 1, axis=0), "")
-    for edge in EDGES:
-        fail = reach & (status != STATUS_CONTACT)
-        if not fail.any():
-            break
+    def edge_start(edge):
         if edge == "worm tip":
             # start from the earliest sample point touched near the worm's tip
             g = mesh.worm
             ke = np.where(r_worm > g.r_add - 0.2 * (g.r_add - g.r_ded), key, np.inf)
-            je = np.argmin(ke, axis=-1)
-            kj = np.take_along_axis(ke, je[..., None], -1)[..., 0]
-            xe, _ = _start(mesh, p1, tt, sample, je, np.where(np.isfinite(kj), s * kj, s * kmin))
-            xe[..., 0] = g.u_max
         else:
-            on = sample.edge == edge
-            if not on.any():
+            ke = np.where((sample.edge == edge)[None, None, :], key, np.inf)
+        je = np.argmin(ke, axis=-1)
+        kj = np.take_along_axis(ke, je[..., None], -1)[..., 0]
+        xe, te = _start(mesh, p1, tt, sample, je, np.where(np.isfinite(kj), s * kj, s * kmin))
+        if edge == "worm tip":
+            xe[..., 0] = mesh.worm.u_max
+        return xe, te
+
+    # edge contact: first the boundary the interior tangency lay beyond, then every boundary for the rest
+    viol = _boundary_violation(mesh, np.where(np.isfinite(x_int), x_int, x0))
+    viol[~conv_int] = "?"
+    for targeted in (True, False):
+        for edge in EDGES:
+            fail = reach & (status != STATUS_CONTACT) if targeted else reach & (status == STATUS_NONE)
+            if targeted:
+                fail &= viol == edge
+            elif edge != "worm tip" and not (sample.edge == edge).any():
                 continue
-            ke = np.where(on[None, None, :], key, np.inf)
-            je = np.argmin(ke, axis=-1)
-            kj = np.take_along_axis(ke, je[..., None], -1)[..., 0]
-            xe, _ = _start(mesh, p1, tt, sample, je, np.where(np.isfinite(kj), s * kj, s * kmin))
-        attempt(fail, _edge_residual(mesh, edge), xe, turn0 if edge == "worm tip" else
-                _start(mesh, p1, tt, sample, j, s * kmin)[1], edge)
+            if fail.any():
+                xe, te = edge_start(edge)
+                attempt(fail, _edge_residual(mesh, edge), xe, te, edge)
     # continuation along the steps: a pair that closes later than both its neighbours suggest (a
     # stationary point that is not the first contact) restarts from each neighbour's solution and
     # boundary, and keeps the earlier contact
-    for _ in range(4):
+    for _ in range(2):
         found = status != STATUS_NONE
         bk = np.where(found, best, np.nan)
         nb_pred = 0.5 * (np.roll(bk, 1, axis=0) + np.roll(bk, -1, axis=0))
@@ -852,10 +888,19 @@ def run_tca(mesh: Mesh, steps: int = 200, approach: float = ELASTIC_APPROACH_MM,
 
     Raises
     ------
+    ConfigError
+        ``steps`` or ``approach`` outside :data:`BOUNDS`.
     GeometryError
         When no tooth pair touches anywhere in the cycle (the misalignment
-        moved the contact off both flanks).
+        moved the contact off both flanks), or when the wheel tooth jams
+        between both worm flanks (the misalignment exceeds the play).
     """
+    # NaN marks the pairs and points without contact; they propagate quietly through the kernels
+    with np.errstate(invalid="ignore"):
+        return _run_tca(mesh, steps, approach, phi1)
+
+
+def _run_tca(mesh: Mesh, steps: int, approach: float, phi1) -> TcaResult:
     if phi1 is None:
         check_steps(steps)
         phi1 = cycle_phi1(mesh, steps)
@@ -865,8 +910,7 @@ def run_tca(mesh: Mesh, steps: int = 200, approach: float = ELASTIC_APPROACH_MM,
         raise ConfigError(bound_message("tca.elastic_approach_mm", approach, f"must lie in [{lo:g}, {hi:g}] mm"))
     if mesh.line_contact:
         return _run_lines(mesh, phi1, approach)
-    with np.errstate(invalid="ignore"):
-        sol = solve_pairs(mesh, phi1)
+    sol = solve_pairs(mesh, phi1)
     teeth = sol.teeth
     s = closing_sign(mesh)
     nom = nominal_phi2(mesh, phi1)
