@@ -231,3 +231,24 @@ def test_bad_input_names_key_and_bound():
     # pulled out of the mesh altogether (beyond the [tca] bounds, straight through the API)
     with pytest.raises(GeometryError, match="no tooth pair is in contact"):
         tca.run_tca(_mesh(hob=84.0, centre_distance=20.0), steps=8)  # tips 4 mm apart
+
+
+def test_edge_contact_is_solved_on_the_boundary_and_reported():
+    """Hob = worm pulled out by dA: the line contact breaks up into edge contact (worm tip, face end)."""
+    mesh = _mesh(centre_distance=0.02)
+    assert not mesh.line_contact
+    res = tca.run_tca(mesh, steps=10)
+    loaded = res.loaded_status
+    assert all(str(s).startswith("edge:") for s in loaded)
+    assert res.edge_steps == 10 and res.te_pp_arcsec > 0.5
+    te, *_ = tca.independent_te(mesh, res.phi1[::2], n_radius=41, n_face=61)
+    s = tca.closing_sign(mesh)
+    # the grid's first contact can only close later than the exact edge contact, and by little
+    assert np.all(s * res.te[::2] <= s * te + 1e-6 * AS)
+    assert np.max(np.abs(te - res.te[::2])) < 0.1 * AS
+    # the edge points lie on their boundary: the face ends at +-b/2, the worm tip on the worm's tip cylinder
+    k = np.searchsorted(res.teeth, res.loaded)
+    rows = np.arange(10)
+    face = res.face[rows, k]
+    on_face = np.array([str(s).startswith("edge:face") for s in loaded])
+    assert np.allclose(np.abs(face[on_face]), mesh.cut.face_width / 2, atol=1e-9)

@@ -26,7 +26,8 @@ def table():
 
 @pytest.fixture(scope="module")
 def grid():
-    return sw.cases([sw.parse_vary("tca.centre_distance_mm=-0.3:0.02:3"), sw.parse_vary("tca.shaft_angle_deg=0:0.02:2")])
+    return sw.cases([sw.parse_vary("tca.centre_distance_mm=-0.3:0.02:3"),
+                     sw.parse_vary("tca.shaft_angle_deg=0:0.02:2")])
 
 
 @pytest.fixture(scope="module")

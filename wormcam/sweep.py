@@ -268,7 +268,8 @@ def plot_heat_maps(rows: list[dict], varies: list[Vary], out: Path) -> list[str]
     plt = _plt()
     out = Path(out)
     metrics = (("te_pp_arcsec", "TE peak-to-peak (arcsec)"), ("pattern_centre_face_mm", "pattern centre, face (mm)"),
-               ("pattern_centre_radius_mm", "pattern centre, radius (mm)"), ("edge_contact_steps", "steps with edge contact"))
+               ("pattern_centre_radius_mm", "pattern centre, radius (mm)"),
+               ("edge_contact_steps", "steps with edge contact"))
     files = []
     if len(varies) not in (1, 2):
         return files

@@ -62,6 +62,7 @@ Lengths mm, angles rad; every kernel broadcasts its array arguments.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -238,7 +239,7 @@ def worm_axial_gap(mesh: Mesh, r_a):
     point from the worm axis (the worm's flank only spans r_ded..r_add).
     """
     g = mesh.worm
-    q = _rot_z(np.asarray(r_a, float), 0.0)
+    q = np.array(r_a, float)
     q[..., 2] -= mesh.misalignment.worm_axial
     r = np.hypot(q[..., 0], q[..., 1])
     z_ax = wm.axial_profile(g, mesh.worm_flank, np.maximum(r, g.rb * (1 + 1e-12)))
@@ -321,10 +322,14 @@ def normal_separation(mesh: Mesh, r3, n3, phi1, phi2, iters: int = 12):
 
 def closing_sign(mesh: Mesh) -> int:
     """+1 if turning the wheel by +phi2 moves the loaded flank towards the worm, else -1."""
-    gen = mesh.cut
-    t0 = wl._pitch_theta(gen, mesh.flank)
+    return _closing_sign(mesh.cut, mesh.flank)
+
+
+@functools.lru_cache(maxsize=64)
+def _closing_sign(gen: wl.Generation, flank: str) -> int:
+    t0 = wl._pitch_theta(gen, flank)
     u0 = gen.hob.u_pitch
-    c = wl.contact(gen, mesh.flank, u0, t0)
+    c = wl.contact(gen, flank, u0, t0)
     spin = np.array([c.r3[1], -c.r3[0], 0.0])  # dR3/dpsi2 of a point fixed in S_A seen in S3, negated below
     # a wheel point fixed in S3 moves in S_A by +phi2 as a fixed S_A point moves by -phi2 in S3
     return 1 if float(np.dot(-spin, c.n3)) > 0 else -1
@@ -523,10 +528,9 @@ def _edge_residual(mesh: Mesh, boundary: str):
                      "face -": (c.face, -gen.face_width / 2)}[boundary]
             on = limit[0] - limit[1]
             # the boundary's tangent on the wheel: the surface direction along which the limited
-            # coordinate does not change (its gradient in (u_h, theta_h) by central differences)
-            h = 1e-6
-            du = (_coord(mesh, boundary, x[..., 2] + h, x[..., 3]) - _coord(mesh, boundary, x[..., 2] - h, x[..., 3])) / (2 * h)
-            dt = (_coord(mesh, boundary, x[..., 2], x[..., 3] + h) - _coord(mesh, boundary, x[..., 2], x[..., 3] - h)) / (2 * h)
+            # coordinate (radius or face) does not change, from the closed form's own Jacobian
+            k = wl._kernel(gen, wl._check_flank(mesh.flank), x[..., 2], x[..., 3], jac=True)
+            du, dt = (k["r_u"], k["r_t"]) if boundary == "wheel tip" else (k["f_u"], k["f_t"])
             d_u, d_t = wl.wheel_flank_partials(gen, mesh.flank, x[..., 2], x[..., 3])
             edge3 = d_u * dt[..., None] - d_t * du[..., None]
             edge = wheel_to_fixed(mesh, _rot_z(edge3, tooth_angle), x[..., 4], vector=True)
@@ -534,11 +538,6 @@ def _edge_residual(mesh: Mesh, boundary: str):
         return np.concatenate([r_w - r_h, on[..., None], scale * tang[..., None]], axis=-1)
 
     return fun
-
-
-def _coord(mesh: Mesh, boundary: str, u_h, theta_h):
-    c = wl.contact(mesh.cut, mesh.flank, u_h, theta_h)
-    return c.radius if boundary == "wheel tip" else c.face
 
 
 def _sample_gaps(mesh: Mesh, phi1, teeth, sample: FlankSample, with_radius: bool = False):
