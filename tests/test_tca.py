@@ -115,6 +115,12 @@ def test_oversize_hob_point_contact_inside_the_flank():
     # periodic with the mesh cycle: one cycle later the same TE
     again = tca.run_tca(mesh, phi1=res.phi1[:3] + mesh.cycle)
     assert np.allclose(again.te, res.te[:3], atol=1e-4 * AS)
+    # ... with the teeth in contact moved on by one tooth, handed over once per cycle
+    now = {int(t) for t in res.teeth[res.in_contact[0]]}
+    later = {int(t) for t in again.teeth[again.in_contact[0]]}
+    assert later in ({t - 1 for t in now}, {t + 1 for t in now}) and len(now) >= 1
+    events = tca.hand_over(res)
+    assert sum(len(e["enters"]) for e in events) == sum(len(e["leaves"]) for e in events) >= 1
 
 
 def test_surface_separation_zero_at_contact_positive_elsewhere():

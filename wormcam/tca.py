@@ -1013,6 +1013,23 @@ def _line_width(mesh: Mesh, approach: float) -> float:
     return math.sqrt(2 * approach / k_max) if k_max > 0 else float("inf")
 
 
+def hand_over(res: TcaResult) -> list[dict]:
+    """Where teeth enter and leave contact over the cycle: step, worm rotation (deg), teeth entering, leaving.
+
+    Taken from the pairs in contact (within the elastic approach), not from the
+    first-closing pair alone: a ZI set's pairs close together (constant TE), so
+    which of them is "first" is rounding.
+    """
+    out = []
+    for i in range(1, res.phi1.size):
+        enter = res.teeth[res.in_contact[i] & ~res.in_contact[i - 1]]
+        leave = res.teeth[res.in_contact[i - 1] & ~res.in_contact[i]]
+        if enter.size or leave.size:
+            out.append({"step": i, "phi1_deg": math.degrees(float(res.phi1[i])),
+                        "enters": [int(t) for t in enter], "leaves": [int(t) for t in leave]})
+    return out
+
+
 def pattern_centre(res: TcaResult) -> tuple[float, float]:
     """(face, radius) of the bearing pattern's centre: the mean of all contact points in the cycle, mm."""
     ok = res.in_contact & np.isfinite(res.face)
@@ -1046,6 +1063,7 @@ def tca_summary(res: TcaResult) -> dict:
         "pattern_centre_radius_mm": rad_c,
         "face_range_mm": [float(res.face[ok].min()), float(res.face[ok].max())] if ok.any() else [],
         "radius_range_mm": [float(res.radius[ok].min()), float(res.radius[ok].max())] if ok.any() else [],
+        "hand_over": hand_over(res),
         "teeth_in_contact_min": int(res.in_contact.sum(axis=1).min()),
         "teeth_in_contact_max": int(res.in_contact.sum(axis=1).max()),
         "elastic_approach_mm": res.approach,
