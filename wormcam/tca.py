@@ -367,6 +367,12 @@ def flank_sample(mesh: Mesh, n_radius: int = 9, n_face: int = 11, margin: float 
                          for f in FlankSample.__dataclass_fields__))
 
 
+def flank_corners(mesh: Mesh, margin: float = 1e-9) -> FlankSample:
+    """The corners of tooth 0's loaded flank: both face ends at its top and its bottom."""
+    grid = _flank_grid(mesh, np.array([-1.0, 1.0]) * (mesh.cut.face_width / 2 - margin), 2, margin)
+    return grid
+
+
 def _flank_grid(mesh: Mesh, faces, n_radius: int, margin: float) -> FlankSample:
     gen = mesh.cut
     spans = [wl.flank_span(gen, mesh.flank, f) for f in faces]
@@ -678,19 +684,42 @@ def solve_pairs(mesh: Mesh, phi1, teeth=None, sample: FlankSample | None = None)
             if fail.any():
                 xe, te = edge_start(edge)
                 attempt(fail, _edge_residual(mesh, edge), xe, te, edge)
-    # continuation along the steps: a pair that closes later than both its neighbours suggest (a
-    # stationary point that is not the first contact) restarts from each neighbour's solution and
-    # boundary, and keeps the earlier contact
-    for _ in range(2):
+    # corners of the flank (a face end meeting the tip or the flank bottom): contact at a vertex needs
+    # no tangency at all, only the rotation that brings the corner onto the worm
+    corners = flank_corners(mesh)
+    if corners.u.size:
+        ang_all = tooth_angles(mesh, teeth)
+        r3 = _rot_z(corners.r3[None, None, :, :], ang_all[None, :, None])
+        d = gap_rotation(mesh, r3, phi1[:, None, None])
+        kc = np.where(np.isfinite(d), s * d, np.inf)
+        jc = np.argmin(kc, axis=-1)
+        kbest = np.take_along_axis(kc, jc[..., None], -1)[..., 0]
+        take = reach & np.isfinite(kbest) & (kbest < best) & (kbest <= kmin + slack)
+        if take.any():
+            a, b = np.nonzero(take)
+            xc, tc = _start(mesh, p1[a, b], tt[a, b], corners, jc[a, b], s * kbest[a, b])
+            xs[a, b], best[a, b], turns[a, b], res_all[a, b] = xc, kbest[a, b], tc, 0.0
+            status[a, b] = f"{STATUS_EDGE}:corner"
+    # continuation along the steps: a pair whose first contact jumps later than a neighbour step's (a
+    # stationary point that is not the first contact) restarts from that neighbour's solution and
+    # boundary and keeps the earlier contact; a wrong run of steps is repaired from its ends inwards
+    for _ in range(max(n_s, 1)):
         found = status != STATUS_NONE
         bk = np.where(found, best, np.nan)
-        nb_pred = 0.5 * (np.roll(bk, 1, axis=0) + np.roll(bk, -1, axis=0))
-        suspect = reach & (~found | (bk > nb_pred + 1e-8))
-        suspect[0] = suspect[-1] = False  # the cycle is not closed in phi1: no neighbour on one side
-        if not suspect.any():
-            break
+        left = np.concatenate([np.full((1, n_t), np.nan), bk[:-1]])
+        right = np.concatenate([bk[1:], np.full((1, n_t), np.nan)])
+        steps_d = np.abs(np.diff(bk, axis=0))
+        some = np.isfinite(steps_d).any(axis=0)
+        typical = np.zeros(n_t)
+        if some.any():
+            typical[some] = np.nanmedian(steps_d[:, some], axis=0)
+        tol = 5.0 * np.where(np.isfinite(typical), typical, 0.0) + 1e-9
         improved = False
-        for shift in (1, -1):
+        for shift, nb in ((1, left), (-1, right)):
+            ahead = np.isfinite(nb) & (~found | (bk > nb + tol))
+            suspect = reach & ahead
+            if not suspect.any():
+                continue
             src_status = np.roll(status, shift, axis=0)
             src_x = np.roll(xs, shift, axis=0).copy()
             src_x[..., 4] += mesh.ratio * (p1 - np.roll(p1, shift, axis=0))
