@@ -258,3 +258,14 @@ def test_edge_contact_is_solved_on_the_boundary_and_reported():
     face = res.face[rows, k]
     on_face = np.array([str(s).startswith("edge:face") for s in loaded])
     assert np.allclose(np.abs(face[on_face]), mesh.cut.face_width / 2, atol=1e-9)
+
+
+def test_edge_contact_cycle_never_closes_later_than_any_flank_point():
+    """Over a whole cycle of edge contact (60 steps) the solved contact closes no later than any point of a
+    41 x 61 grid on every tooth (the planted failure: a later stationary point taken for the contact)."""
+    mesh = _mesh(centre_distance=0.02)
+    res = tca.run_tca(mesh, steps=60)
+    grid_te, *_ = tca.independent_te(mesh, res.phi1, n_radius=41, n_face=61, refine=False)
+    s = tca.closing_sign(mesh)
+    assert np.all(s * res.te <= s * grid_te + 1e-6 * AS)
+    assert np.max(np.abs(res.te - grid_te)) < 0.5 * AS
