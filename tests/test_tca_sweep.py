@@ -57,7 +57,7 @@ def test_two_worker_cluster_gives_the_serial_table_and_survives_a_killed_worker(
         # bound to the loopback only
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
         assert all(a.startswith("tcp://127.0.0.1:") for a in client.scheduler_info()["workers"])
-        rows = sw.run_sweep(table, grid, steps=STEPS, scheduler=cluster.scheduler_address, progress=False)
+        rows = sw.run_sweep(table, grid, steps=STEPS, client=client, progress=False)
         assert _same(rows, serial_rows)
         # again, killing a worker process as soon as the first case comes back: every case still completes
         pids = list(client.run(os.getpid).values())
@@ -68,8 +68,7 @@ def test_two_worker_cluster_gives_the_serial_table_and_survives_a_killed_worker(
                 os.kill(pids[0], signal.SIGKILL)
                 killed.append(pids[0])
 
-        rows = sw.run_sweep(table, grid + grid, steps=STEPS, scheduler=cluster.scheduler_address, progress=False,
-                            on_result=kill)
+        rows = sw.run_sweep(table, grid + grid, steps=STEPS, client=client, progress=False, on_result=kill)
         assert killed
         assert _same(rows, serial_rows + serial_rows)
 
@@ -86,6 +85,16 @@ def test_bad_ranges_are_one_line_errors(spec, msg):
     with pytest.raises(ConfigError) as exc:
         sw.parse_vary(spec)
     assert msg in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_sweep_on_a_running_scheduler_by_address(table, grid, serial_rows):
+    """--scheduler ADDRESS: a client of its own on a cluster that already runs (here a LocalCluster)."""
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None, silence_logs=40) as cluster:
+        rows = sw.run_sweep(table, grid[:2], steps=STEPS, scheduler=cluster.scheduler_address, progress=False)
+    assert _same(rows, serial_rows[:2])
 
 
 def test_cli_sweep_writes_csv_parquet_and_heat_maps(tmp_path, capsys, table):

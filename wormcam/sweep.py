@@ -190,7 +190,8 @@ def default_workers() -> int:
 
 
 def run_sweep(table: dict, grid: list[dict], steps: int | None = None, scheduler: str | None = None,
-              workers: int | None = None, serial: bool = False, progress: bool = True, on_result=None) -> list[dict]:
+              workers: int | None = None, serial: bool = False, progress: bool = True, on_result=None,
+              client=None) -> list[dict]:
     """Rows of every case of ``grid``, in grid order.
 
     Parameters
@@ -203,6 +204,8 @@ def run_sweep(table: dict, grid: list[dict], steps: int | None = None, scheduler
         Run in this process (the reference the distributed table must equal).
     on_result : callable, optional
         Called with (index, row) as each case finishes (tests use it to kill a worker mid-sweep).
+    client : distributed.Client, optional
+        A client this process already holds (one process keeps one client per cluster); not closed here.
     """
     from tqdm import tqdm
 
@@ -218,8 +221,10 @@ def run_sweep(table: dict, grid: list[dict], steps: int | None = None, scheduler
         return rows
     from distributed import Client, LocalCluster, as_completed
 
-    cluster = None
-    if scheduler is None:
+    cluster, own = None, client is None
+    if client is not None:
+        pass
+    elif scheduler is None:
         cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1, processes=True,
                                host="127.0.0.1", dashboard_address=None, silence_logs=40)
         client = Client(cluster)
@@ -236,7 +241,8 @@ def run_sweep(table: dict, grid: list[dict], steps: int | None = None, scheduler
                 on_result(i, rows[i])
     finally:
         bar.close()
-        client.close()
+        if own:
+            client.close()
         if cluster is not None:
             cluster.close()
     return rows
