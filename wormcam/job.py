@@ -179,6 +179,15 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         Key("hobbing_tangential_hob", (bool,), False, "", "the machine's tangential slide may feed a whole hob "
             "(its travel and the approach then include the hob's length)"),
     ),
+    "tca": (
+        Key("flank", (str,), "right", "", "loaded wheel flank (the worm's driving flank is the opposite one)", ("right", "left")),
+        Key("centre_distance_mm", _NUM, 0.0, "mm", "centre distance error dA of the assembly (beyond 0.5 mm no assembly error)", **_range(-0.5, 0.5)),
+        Key("shaft_angle_deg", _NUM, 0.0, "deg", "shaft angle error d(gamma) of the assembly (beyond 0.5 deg no assembly error)", **_range(-0.5, 0.5)),
+        Key("wheel_axial_mm", _NUM, 0.0, "mm", "wheel axial offset dz2 along the wheel axis (beyond 2 mm no assembly error)", **_range(-2, 2)),
+        Key("worm_axial_mm", _NUM, 0.0, "mm", "worm axial offset dz1 along the worm axis (a pure phase of the TE; beyond 50 mm the thread leaves the mesh)", **_range(-50, 50)),
+        Key("steps", (int,), 200, "", "worm rotation steps over one mesh cycle (2*pi/z1)", **_range(8, 5000)),
+        Key("elastic_approach_mm", _NUM, 0.00632, "mm", "elastic approach of the contact ellipses (marking-compound film; above 50 um no film)", **_range(1e-6, 0.05)),
+    ),
     "controller": (
         Key("machine_id", (int,), 0, "", "identity the controller must report (header.machine_id); 0: the register map's [machine] id; a push to another machine is refused unless forced", **_range(0, 2**32 - 1)),
         Key("modbus", (str,), "127.0.0.1:502", "", "Modbus TCP HOST:PORT of the controller"),
@@ -300,6 +309,17 @@ class ControllerSpec:
 
 
 @dataclass(frozen=True)
+class TcaSpec:
+    flank: str
+    centre_distance_mm: float
+    shaft_angle_deg: float
+    wheel_axial_mm: float
+    worm_axial_mm: float
+    steps: int
+    elastic_approach_mm: float
+
+
+@dataclass(frozen=True)
 class JobSpec:
     """A resolved job file, every key present (defaults filled in)."""
 
@@ -312,10 +332,11 @@ class JobSpec:
     hobbing: HobbingSpec
     machine: MachineSpec
     controller: ControllerSpec
+    tca: TcaSpec | None = None
 
 
 _SECTIONS = {"worm": WormSpec, "wheel": WheelSpec, "hob": HobSpec, "lathe": LatheSpec, "hobbing": HobbingSpec,
-             "machine": MachineSpec, "controller": ControllerSpec}
+             "machine": MachineSpec, "controller": ControllerSpec, "tca": TcaSpec}
 
 #: keys that were removed, with what replaces them: a job that still has one gets told why
 REMOVED_KEYS = {
