@@ -92,7 +92,7 @@ def test_design_json_values_are_the_papers_and_signs_follow_the_hand(tmp_path):
     lh = json.loads(wormcam("design", str(job), "--json").stdout)
     assert lh["worm"]["screw_parameter_mm"] == -4.0 and lh["worm"]["hand"] == "left"
     assert lh["worm"]["lead_mm"] == pytest.approx(w["lead_mm"], abs=1e-12)
-    assert lh["generation"]["table_direction_sign"] == -data["generation"]["table_direction_sign"] == -1
+    assert lh["generation"]["model_table_direction_sign"] == -data["generation"]["model_table_direction_sign"] == -1
     assert [c["y_mm"] for c in lh["lathe"]["worm"]["cutters"]] == pytest.approx([10.55, -10.55])
     assert lh["generation"]["machine_c_per_b"] == {"numerator": 1, "denominator": 30}
     assert data["generation"]["machine_c_per_b"] == {"numerator": -1, "denominator": 30}

@@ -117,10 +117,22 @@ def test_unknown_machine_value_and_removed_key_are_refused():
         design_from({"lathe.y_axis_up": True})
 
 
-def test_a_multi_start_job_without_a_spindle_index_is_refused():
-    with pytest.raises(ConfigError, match="lathe_spindle_index=false.*2-start"):
-        design_from({**REFERENCE_OVERRIDES["two-start-41"], "machine.lathe_spindle_index": False})
-    design_from({"machine.lathe_spindle_index": False})      # one start: the passes need no index
+def test_a_lathe_without_a_spindle_index_is_refused_and_its_passes_would_not_meet():
+    """Every pass, not only every start, must begin on the index: 151 passes of one start too."""
+    from wormcam.errors import MachineLimitError
+    from wormcam.dryrun_outputs import simulate_program
+    from sim.dryrun import worm_cut as wc
+
+    for over in ({}, REFERENCE_OVERRIDES["two-start-41"]):
+        d = design_from({**over, "machine.lathe_spindle_index": False})
+        with pytest.raises(MachineLimitError, match="lathe_spindle_index=false"):
+            lathe_settings(d)
+    # the simulator, told the spindle has no index, starts each pass at an arbitrary angle: the thread is ruined
+    good = design_from({})
+    no_index = design_from({"machine.lathe_spindle_index": False})
+    prog = lathe_program_for(good)
+    assert wc.dry_run_worm(simulate_program(good, prog)["motion"], good.worm)["passed"]
+    assert not wc.dry_run_worm(simulate_program(no_index, prog)["motion"], no_index.worm)["passed"]
 
 
 # ---------------------------------------------------------------- lathe: facts 1-4 on rs274's output
@@ -168,7 +180,7 @@ def test_lathe_program_obeys_facts_1_to_4(tmp_path, case, part):
     pitch = 2 * math.pi * abs(p) / design.job.worm.threads
     tools = lathe_tool_table(getattr(design, part))
     assert sorted(per_tool) == [1, 2]
-    full_depth_z = {}
+    full_depth_z, y_of_tool = {}, {}
     for number, moves in per_tool.items():
         ys = {round(start[1], 4) for start, _, _, _ in moves}
         assert len(ys) == 1
@@ -184,20 +196,23 @@ def test_lathe_program_obeys_facts_1_to_4(tmp_path, case, part):
         deepest = min(start[0] for start, _, _, _ in moves)
         assert abs(deepest - rg) <= PRINT_TOL_MM
         full_depth_z[math.copysign(1, y)] = [start[2] for start, *_ in moves if abs(start[0] - deepest) < 1e-9]
+        y_of_tool[number] = y
     # fact 3: Z(Y = -rb) - Z(Y = +rb) = +2 S0 (right hand) or -2 S0 (left hand), mod the axial pitch, for every
     # start (each start's passes are shifted by whole axial pitches)
     want = 2 * s0 * math.copysign(1, p)
     for z_minus, z_plus in product(full_depth_z[-1.0], full_depth_z[1.0]):
         got = (z_minus - z_plus - want + pitch / 2) % pitch - pitch / 2
         assert abs(got) <= 2 * PRINT_TOL_MM, (z_minus, z_plus, want)
-    # fact 4: Y = -rb is above the centre line at a front tool post, below at a rear one
-    s = lathe_settings(design, part)
-    front = design.machine.lathe.tool_post == "front"
-    sheet = setup_sheet(s)
-    for c in s.cutters:
-        above = (c.machine_y < 0) == front
-        assert (c.above_centre > 0) == above
-        assert f"{abs(c.above_centre):.4f} mm {'ABOVE' if above else 'BELOW'}" in sheet
+    # fact 4: the Y rs274 read is above the centre line when it points against +Y = Z x X's physical
+    # direction: down at a front tool post, up at a rear one; the setup sheet must say so for that tool
+    front = design.job.machine.lathe_tool_post == "front"
+    sheet = setup_sheet(lathe_settings(design, part))
+    blocks = dict(zip(("right-side", "left-side"),
+                      sheet.split("right-side cutter -> left flank")[1].split("left-side cutter -> right flank")))
+    for number, y in y_of_tool.items():
+        above = (y < 0) == front
+        name = {1: "right-side", 2: "left-side"}[number]
+        assert f"{abs(y):.4f} mm {'ABOVE' if above else 'BELOW'} the spindle centre line" in blocks[name]
 
 
 def test_front_and_rear_tool_posts_write_the_same_program():
@@ -351,3 +366,10 @@ def test_the_register_block_is_in_the_iso_frame(hand, direction):
     assert v["hobbing.hob_sign"] == b and v["hobbing.table_sign"] == -h * b          # fact 5
     assert v["hobbing.differential_deg_per_mm"] == pytest.approx(360 / (math.pi * d.hob.axial_module * 30))  # fact 6
     assert v["hobbing.differential_numerator"] > 0
+
+
+def test_a_chuck_face_inside_the_passes_is_refused():
+    from wormcam.errors import MachineLimitError
+
+    with pytest.raises(MachineLimitError, match=r"machine.lathe_chuck_face_z_mm=0 mm: the passes run to Z-87.099"):
+        lathe_settings(design_from({"machine.lathe_chuck_face_z_mm": 0.0}))

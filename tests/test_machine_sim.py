@@ -305,7 +305,7 @@ def test_two_start_left_hand_oversize_hob_job_is_cut_within_1um_from_its_program
 @pytest.mark.parametrize("key, value, words", [
     ("lathe_kind", '"mill"', ["machine] lathe_kind='mill'", "iso-lathe"]),
     ("lathe_y_direction", '"up"', ["machine.lathe_y_direction='up'", "left-handed"]),
-    ("lathe_spindle_index", "false", ["machine.lathe_spindle_index=false", "2-start"]),
+    ("lathe_z_direction", '"up"', ["lathe_z_direction='up'", "right", "left"]),
 ])
 def test_bad_machine_definitions_get_one_line(tmp_path, key, value, words):
     from conftest import job_text
@@ -332,3 +332,39 @@ def test_a_hand_added_feed_into_the_shaft_is_a_gouge():
     run = simulate_program(d, back, program_lines(back, edited, "linuxcnc"))
     (gouge,) = _events(run, "gouge")
     assert edited.splitlines()[gouge["line"] - 1] == "G1 X1 F1" and gouge["limit"] == pytest.approx(d.worm.r_ded, abs=2e-3)
+
+
+def test_a_head_set_off_the_middle_plane_cuts_the_wheel_off_centre():
+    """The Z word goes through the chain: G0 Z15 before cutting moves the hob along the table axis."""
+    d = design_from({"hob.pitch_diameter_mm": 84.0})
+    prog = hobbing_program_for(d)
+    good = wcut.dry_run_wheel(simulate_program(d, prog)["motion"], d)
+    off = _insert_before(prog, pg.SpindleOn, [pg.Rapid(z=15.0)])
+    run = simulate_program(d, off)
+    assert run["motion"].hob_offset_along_w == 15.0
+    bad = wcut.dry_run_wheel(run["motion"], d)
+    assert good["passed"] and not bad["passed"]
+    # the oversize hob's cut is no longer symmetric about the middle plane: the sections at +-b/3 differ
+    by_face = {s["face_mm"]: s["max_deviation_um"] for s in bad["sections"]}
+    assert abs(by_face[20.0] - by_face[-20.0]) > 10.0
+
+
+@pytest.mark.parametrize("axis, value", [("c", 90.0), ("b", 720.0), ("y", 40.0)])
+def test_turning_the_table_or_the_hob_uncoupled_in_the_wheel_is_a_collision(axis, value):
+    d = design_from({})
+    prog = hobbing_program_for(d)
+    cmds = list(prog.commands)
+    # after the coupling is switched off, with the hob still at full depth, before the retract
+    i = next(k for k, c in enumerate(cmds) if isinstance(c, pg.Dwell))
+    cmds = [c for c in cmds if not isinstance(c, pg.GearCouplingOff)]
+    cmds = cmds[:i + 1] + [pg.GearCouplingOff("C"), pg.Rapid(**{axis: value})] + cmds[i + 1:]
+    run = simulate_program(d, dataclasses.replace(prog, commands=tuple(cmds)))
+    (hit,) = _events(run, "rapid_collision")
+    assert axis.upper() in hit["message"] and "not coupled" in hit["message"]
+
+
+@pytest.mark.parametrize("a_deg", [-2.07, 0.0, 1.56])
+def test_both_hob_mountings_give_the_same_motion(a_deg):
+    """The hob turned end for end is the same solid: the chain's kinematics do not depend on how it is mounted."""
+    a, b = chain_kinematics(math.radians(a_deg), -1), chain_kinematics(math.radians(a_deg), +1)
+    assert a == b and math.sin(a["cross_angle"]) > 0

@@ -252,7 +252,10 @@ def lathe_settings(design: SetDesign, part: str = "worm") -> LatheSettings:
     job = design.job
     lt = job.lathe
     machine = (design.machine or machine_definition(job)).lathe
-
+    if not machine.spindle_index:
+        raise MachineLimitError(f"machine.lathe_spindle_index=false: the {job.worm.threads}-start thread's passes "
+                                "(every one of them, and every start) must begin on the spindle's index pulse; "
+                                "a lathe without one cannot cut it")
     blank = geom.r_add
     full_depth = geom.r_add - geom.r_ded
     depths = infeed_depths(full_depth, lt.first_depth_mm, lt.min_depth_mm, lt.max_depth_mm)
@@ -268,6 +271,10 @@ def lathe_settings(design: SetDesign, part: str = "worm") -> LatheSettings:
     if half > lt.z_travel_mm / 2:
         raise MachineLimitError(bound_message("lathe.z_travel_mm", lt.z_travel_mm,
                                               f"too short: the passes need +-{half:.3f} mm about the worm's middle"))
+    if min(z_start, z_end) <= machine.chuck_face_z:
+        raise MachineLimitError(bound_message("machine.lathe_chuck_face_z_mm", machine.chuck_face_z,
+                                              f"the passes run to Z{min(z_start, z_end):+.3f}: the chuck's face "
+                                              "must lie beyond them"))
     retract = blank + lt.clearance_mm
     if 2 * retract > lt.x_travel_mm:
         raise MachineLimitError(bound_message("lathe.x_travel_mm", lt.x_travel_mm,

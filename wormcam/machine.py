@@ -204,9 +204,6 @@ def machine_definition(spec) -> MachineDefinition:
     hob = HobbingMachine(x_direction=m.hobbing_x_direction, z_direction=m.hobbing_z_direction,
                          y_direction=auto_hy if m.hobbing_y_direction == "auto" else m.hobbing_y_direction)
     hob.frame  # noqa: B018
-    if spec.worm.threads > 1 and not lathe.spindle_index:
-        raise ConfigError(f"machine.lathe_spindle_index=false: a {spec.worm.threads}-start worm needs the spindle "
-                          "index to start each thread's passes in phase")
     return MachineDefinition(name=m.name, lathe=lathe, hobbing=hob)
 
 

@@ -190,6 +190,8 @@ class HobMotion:
     dwell_table_revs: float = 1.0
     source: str = "settings"
     lines: dict = field(default_factory=dict, compare=False)
+    #: the hob's centre along the wheel axis w from the wheel's middle plane, mm (a head set off centre)
+    hob_offset_along_w: float = 0.0
 
     @property
     def table_turns_per_hob_turn(self) -> Fraction:

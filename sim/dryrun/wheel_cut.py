@@ -151,7 +151,8 @@ def simulate_section(motion: HobMotion, r_blank: float, z3: float, steps_per_tab
                      n_edge: int = DEFAULT_EDGE_SAMPLES, table_revs: float = 1.0) -> WheelSection:
     """Cut the transverse section z3 (mm) of a blank of radius ``r_blank`` (mm)."""
     sched = schedule(motion, steps_per_table_rev, table_revs)
-    coords = step_polygons(motion, sched, z3, r_blank, n_edge)
+    # the plane z3 of the wheel lies at z3 - offset from a hob set off the middle plane
+    coords = step_polygons(motion, sched, z3 - motion.hob_offset_along_w, r_blank, n_edge)
     polys = shapely.polygons(coords)
     # a wildly wrong setting (a head swivelled far off) can fold a hob section onto itself:
     # repair those few polygons rather than fail, the dry run then reports the damage

@@ -5,8 +5,10 @@ hob's centre at +X from the table axis, the head swivels by A about +X, the
 tangential slide moves the hob by Y along its swivelled axis, B turns the hob
 about that axis and C the table about +Z.  The hob is mounted with its
 thread's axis (the z of :mod:`wormcam.worm`, the thread's own frame) along
-the tool's -Y: a hob is the same solid turned end for end, so this choice
-only moves the phase, which the measurement fits.
+one of the tool's Y directions: a hob is the same solid turned end for end,
+so the choice only moves the phase, which the measurement fits; the one
+that puts the wheel axis at sin(gamma) > 0, as the cutting kernel counts
+it, is taken (a test cuts the same wheel from both).
 
 From the chain the simulator takes, for the cutting kernel of
 :mod:`sim.dryrun.wheel_cut` (the hob thread's frame S_A, the wheel axis w
@@ -39,8 +41,6 @@ from sim.dryrun.motion import HobMotion
 COLLISION_SAMPLES = 65
 #: a hob closer than this to uncut blank (mm) counts as touching it
 TOUCH_MM = 1e-6
-#: the hob's axis is mounted along this direction of its own frame (see the module docstring)
-THREAD_AXIS_IN_TOOL = np.array([0.0, -1.0, 0.0])
 
 
 @dataclass(frozen=True)
@@ -59,19 +59,28 @@ class HobbingRun:
     chain: dict
 
 
-def chain_kinematics(swivel_rad: float) -> dict:
-    """What the chain says at head swivel A = ``swivel_rad``: gamma and the signs of B, C and Y in the thread's terms."""
-    rot, centre = hob_in_table(100.0, 0.0, swivel_rad, 0.0, 0.0)
-    rot, centre = rot[0], centre[0]
-    z_a = rot.apply(THREAD_AXIS_IN_TOOL)                    # thread axis in the table frame
-    y_a = centre / np.linalg.norm(centre)                   # from the table axis to the hob
-    x_a = np.cross(y_a, z_a)
-    w = np.array([0.0, 0.0, 1.0])                           # the table axis
-    gamma = math.atan2(-float(w @ x_a), float(w @ z_a))     # w = (-sin g, 0, cos g) in (x_a, y_a, z_a)
-    spin_axis = rot.apply([0.0, 1.0, 0.0])                  # +B turns the tool about its +Y
-    return {"cross_angle": gamma, "psi1_per_b": float(np.sign(spin_axis @ z_a)),
+def chain_kinematics(swivel_rad: float, mount: int = -1) -> dict:
+    """What the chain says at head swivel A = ``swivel_rad``: gamma and the signs of B, C and Y in the thread's terms.
+
+    ``mount`` says along which of the tool's Y directions the thread's own z axis
+    is mounted.  The hob is the same solid turned end for end, so the choice is
+    free; the cutting kernel works in the frame where the wheel axis is
+    w = (-sin g, 0, cos g) with sin g > 0, so the mounting that gives it is taken.
+    """
+    for m in (mount, -mount):
+        rot, centre = hob_in_table(100.0, 0.0, swivel_rad, 0.0, 0.0)
+        rot, centre = rot[0], centre[0]
+        z_a = rot.apply(np.array([0.0, float(m), 0.0]))   # thread axis in the table frame
+        y_a = centre / np.linalg.norm(centre)               # from the table axis to the hob
+        x_a = np.cross(y_a, z_a)
+        w = np.array([0.0, 0.0, 1.0])                       # the table axis
+        sin_g, cos_g = -float(w @ x_a), float(w @ z_a)      # w = (-sin g, 0, cos g) in (x_a, y_a, z_a)
+        if sin_g > 0:
+            break
+    spin_axis = rot.apply([0.0, 1.0, 0.0])                  # +B turns the tool about its +Y, the slide runs along it
+    return {"cross_angle": math.atan2(sin_g, cos_g), "mount": m, "psi1_per_b": float(np.sign(spin_axis @ z_a)),
             "psi2_per_c": float(np.sign(w @ np.array([0.0, 0.0, 1.0]))),
-            "t_per_y": float(np.sign(spin_axis @ z_a)),      # the slide runs along the tool's +Y
+            "t_per_y": float(np.sign(spin_axis @ z_a)), "w_per_z": float(w[2]),
             "det": float(np.linalg.det(rot.as_matrix()))}
 
 
@@ -84,7 +93,7 @@ def _event(check, line, value, limit, message):
     return {"check": check, "line": line, "value": value, "limit": limit, "message": message}
 
 
-def hob_blank_clearance(x, y, a, tool, blank: Blank) -> np.ndarray:
+def hob_blank_clearance(x, y, a, tool, blank: Blank, z=0.0) -> np.ndarray:
     """Clearance (mm, < 0: interference) between the hob's envelope and the blank, for axis words arrays x, y, a.
 
     The hob is a cylinder of its tip radius over its cutting length along its
@@ -92,8 +101,9 @@ def hob_blank_clearance(x, y, a, tool, blank: Blank) -> np.ndarray:
     table axis of the cylinder's point nearest to it (within the blank's
     face), less the blank's radius.
     """
-    x, y, a = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, float)) for v in (x, y, a)))
+    x, y, a, z = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, float)) for v in (x, y, a, z)))
     rot, centre = hob_in_table(x.ravel(), y.ravel(), a.ravel(), 0.0, 0.0)
+    centre = centre + np.stack([np.zeros(x.size), np.zeros(x.size), z.ravel()], -1)
     axis = rot.apply(np.array([0.0, 1.0, 0.0]))[:, None, :]
     s = np.linspace(-0.5, 0.5, COLLISION_SAMPLES) * tool.length
     q = centre[:, None, :] + s[None, :, None] * axis                      # (n, samples, 3) on the hob axis
@@ -108,7 +118,7 @@ def hob_blank_clearance(x, y, a, tool, blank: Blank) -> np.ndarray:
     return gap.reshape(x.shape)
 
 
-def run_hobbing_program(program, tool, blank: Blank, lines=None) -> HobbingRun:
+def run_hobbing_program(program, tool, blank: Blank, lines=None, mount: int = -1) -> HobbingRun:
     """Run a canonical hobbing program with ``tool`` (:class:`wormcam.tools.HobbingTool`) on ``blank``.
 
     Returns the coupled motion in the kernel's terms (:class:`sim.dryrun.motion.HobMotion`)
@@ -131,7 +141,7 @@ def run_hobbing_program(program, tool, blank: Blank, lines=None) -> HobbingRun:
     cut_floor = 0.0          # deepest clearance reached by cutting moves: what is already removed
 
     def words(p):
-        return (p["x"], p["y"] or 0.0, math.radians(p["a"] or 0.0))
+        return (p["x"], p["y"] or 0.0, math.radians(p["a"] or 0.0), p["z"] or 0.0)
 
     for cmd, line in zip(program.commands, lines):
         if isinstance(cmd, pg.SpindleOn) and cmd.spindle == "hob":
@@ -158,11 +168,22 @@ def run_hobbing_program(program, tool, blank: Blank, lines=None) -> HobbingRun:
         if isinstance(cmd, (pg.Rapid, pg.Feed)) and pos["x"] is not None and new["x"] is not None:
             checked += 1
             t = np.linspace(0.0, 1.0, COLLISION_SAMPLES)
-            (x0, y0, a0), (x1, y1, a1) = words(pos), words(new)
-            gap = hob_blank_clearance(x0 + t * (x1 - x0), y0 + t * (y1 - y0), a0 + t * (a1 - a0), tool, blank)
+            (x0, y0, a0, z0), (x1, y1, a1, z1) = words(pos), words(new)
+            gap = hob_blank_clearance(x0 + t * (x1 - x0), y0 + t * (y1 - y0), a0 + t * (a1 - a0), tool, blank,
+                                      z0 + t * (z1 - z0))
             cutting = isinstance(cmd, pg.Feed) and (coupling is not None or coupled_move)
+            turns = any(getattr(cmd, ax, None) is not None and getattr(cmd, ax) != pos[ax] for ax in ("b", "c", "y", "z"))
             if cutting:
                 cut_floor = min(cut_floor, float(gap.min()))
+            elif turns and gap.min() < -TOUCH_MM and not coupled_move:
+                # the hob or the table turned, or the hob travelled, while the hob is in the wheel and nothing
+                # keeps them in step: it cuts across the teeth already generated
+                events.append(_event("gouge" if isinstance(cmd, pg.Feed) else "rapid_collision", line,
+                                     float(gap.min()), 0.0,
+                                     f"{type(cmd).__name__.lower()} of "
+                                     f"{', '.join(ax.upper() for ax in ('b', 'c', 'y', 'z') if getattr(cmd, ax, None) is not None)}"
+                                     f" with the {tool.kind.replace('_', ' ')} {-gap.min():.4f} mm in the wheel "
+                                     "and the table not coupled to it"))
             elif gap.min() < min(0.0, cut_floor, float(gap[0])) - TOUCH_MM:
                 # deeper than anything cut so far, and deeper than where the move started: new material
                 kind = "rapid_collision" if isinstance(cmd, pg.Rapid) else "gouge"
@@ -174,7 +195,8 @@ def run_hobbing_program(program, tool, blank: Blank, lines=None) -> HobbingRun:
                                      f"(the cut so far reached {-min(0.0, cut_floor):.4f} mm)"))
         if isinstance(cmd, pg.ProgramEnd) and pos["x"] is not None:
             checked += 1
-            gap = float(hob_blank_clearance(*words(pos), tool, blank)[0])
+            x_, y_, a_, z_ = words(pos)
+            gap = float(hob_blank_clearance(x_, y_, a_, tool, blank, z_)[0])
             if gap < -TOUCH_MM:
                 events.append(_event("tool_not_clear", line, gap, 0.0,
                                      f"program end with the {tool.kind.replace('_', ' ')} {-gap:.4f} mm inside "
@@ -204,7 +226,8 @@ def run_hobbing_program(program, tool, blank: Blank, lines=None) -> HobbingRun:
     where["centre_distance"] = next((ln for x, ln in x_coupled if x == a_final), None)
     a_start = max(x for x, _ in x_coupled) if x_coupled else a_final
     swivel_deg = next((c.a for c in reversed(program.commands) if getattr(c, "a", None) is not None), 0.0)
-    kin = chain_kinematics(math.radians(swivel_deg))
+    head_z = next((c.z for c in reversed(program.commands) if getattr(c, "z", None) is not None), 0.0)
+    kin = chain_kinematics(math.radians(swivel_deg), mount)
     tangential = bool(y_coupled) and any(abs(b - (a or 0.0)) > 1e-9 for a, b in y_coupled)
     ys = [v for pair in y_coupled for v in pair if v is not None] if tangential else [0.0]
     ts = sorted(kin["t_per_y"] * y for y in ys)
@@ -234,5 +257,6 @@ def run_hobbing_program(program, tool, blank: Blank, lines=None) -> HobbingRun:
         mode="tangential" if tangential else "radial", centre_distance=float(a_final),
         centre_distance_start=float(a_start), tangential_start=ts[0], tangential_end=ts[-1],
         radial_feed_mm_per_table_rev=float(radial_feed), tangential_feed_mm_per_table_rev=float(tangential_feed),
-        dwell_table_revs=float(dwell), source="machine", lines=where)
+        dwell_table_revs=float(dwell), source="machine", lines=where,
+        hob_offset_along_w=kin["w_per_z"] * head_z)
     return HobbingRun(motion=motion, events=tuple(events), moves_checked=checked, chain=kin)

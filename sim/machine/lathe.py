@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wormcam import program as pg
-from wormcam.machine import LatheMachine
+from wormcam.machine import LatheMachine, lathe_work_from_machine
 
 from sim.dryrun.motion import SyncPass, WormMotion, mounted
 
@@ -98,6 +98,26 @@ def segment_min_radius(p0, p1, stock: Stock) -> float:
     return float(math.hypot(p0[0] + s * d[0], p0[1] + s * d[1]))
 
 
+def _screw(start, end, direction: int, cmd) -> tuple[float, float, int]:
+    """The pass as a screw motion in the work frame, through the chain: (p, start angle, tool side).
+
+    The work frame turns by -phi as the spindle turns by phi
+    (:func:`wormcam.machine.lathe_work_from_machine`): the tip's polar angle in
+    it changes by k = d(polar)/d(phi) per radian of spindle, Z by
+    sign(dZ) * lead / (2 pi) per radian in the spindle's sense, so the screw
+    parameter per radian of polar angle is p = direction * sign(dZ) * lead / (2 pi k).
+    """
+    tip = np.array([start[0], start[1], 0.0])
+    dphi = 1e-3
+    polar = np.arctan2(*lathe_work_from_machine([0.0, dphi]).apply(tip)[:, [1, 0]].T)
+    k = float(np.angle(np.exp(1j * (polar[1] - polar[0])))) / dphi
+    p = direction * math.copysign(1.0, end[2] - start[2]) * cmd.lead_mm / (2 * math.pi * k)
+    phi0 = direction * math.radians(cmd.start_angle_deg)          # the spindle angle when the pass starts
+    side = 1 if lathe_work_from_machine(0.0).apply(tip)[0, 0] > 0 else -1
+    # the phase z_start + p * start_angle is the tip's z at polar angle 0 of the work: start_angle = -k phi0
+    return p, -k * phi0, side
+
+
 def run_lathe_program(program, machine: LatheMachine, tools: dict, stock: Stock, lines=None,
                       part: str = "worm") -> LatheRun:
     """Run a canonical lathe program (:class:`wormcam.program.Program`) on ``machine``.
@@ -117,7 +137,8 @@ def run_lathe_program(program, machine: LatheMachine, tools: dict, stock: Stock,
         The synchronised passes as a :class:`sim.dryrun.motion.WormMotion`
         (tool side +1: the ISO frame, tools at +X) and the move events:
         ``rapid_collision``, ``gouge``, ``chuck_collision`` (any move into the chuck zone of the machine
-        definition), ``tool_not_clear``, ``unknown_tool``.
+        definition), ``sync_not_axial`` (a pass that moves X or Y), ``tool_not_clear``, ``unknown_tool``.
+        On a lathe without a spindle index every pass starts at an arbitrary spindle angle.
     """
     lines = lines or [f"cmd {i + 1}" for i in range(len(program.commands))]
     pos = {"x": None, "y": None, "z": None}
@@ -127,6 +148,7 @@ def run_lathe_program(program, machine: LatheMachine, tools: dict, stock: Stock,
     checked = 0
     fixed_y = None
     chuck = Stock(machine.chuck_radius, -math.inf, machine.chuck_face_z)
+    rng = np.random.default_rng(0)
 
     def here():
         y = pos["y"] if machine.has_y_axis else fixed_y
@@ -175,15 +197,22 @@ def run_lathe_program(program, machine: LatheMachine, tools: dict, stock: Stock,
                 events.append(_event("chuck_collision", line, end[2], machine.chuck_face_z,
                                      f"synchronised pass to Z{end[2]:+.4f} runs into the chuck zone "
                                      f"(Z <= {machine.chuck_face_z:+.3f})"))
+            if start is not None and end is not None and (abs(end[0] - start[0]) > 1e-9 or abs(end[1] - start[1]) > 1e-9):
+                # a taper or a height change inside a pass: no straight-edged cutter generates a helicoid so
+                events.append(_event("sync_not_axial", line, end[0] - start[0], 0.0,
+                                     f"synchronised pass moves X {start[0]:.4f} -> {end[0]:.4f} and Y {start[1]:.4f} -> "
+                                     f"{end[1]:.4f}: a thread pass must run along Z only"))
             if tool is not None and start is not None and end is not None:
                 y = start[1]
                 key = (tool.number, round(y, 12))
                 if key not in cutters:
                     cutters[key] = (len(cutters), mounted(tool, y))
                 direction = spindle or 1
-                p = -math.copysign(1.0, end[2] - start[2]) * direction * cmd.lead_mm / (2 * math.pi)
-                passes.append(SyncPass(cutters[key][0], start[0], start[2], end[2],
-                                       direction * math.radians(cmd.start_angle_deg), p, None, line))
+                p, start_angle, side = _screw(start, end, direction, cmd)
+                if not machine.spindle_index:
+                    # no index: each pass starts wherever the spindle happens to be
+                    start_angle += float(rng.uniform(0.0, 2 * math.pi))
+                passes.append(SyncPass(cutters[key][0], start[0], start[2], end[2], start_angle, p, None, line))
             continue
         checked += 1
         if start is None or end is None:
@@ -202,6 +231,9 @@ def run_lathe_program(program, machine: LatheMachine, tools: dict, stock: Stock,
                                  f"X{end[0]:.4f} Y{end[1]:.4f} Z{end[2]:+.4f} comes within {r_min:.4f} mm of the "
                                  f"axis: inside the part (radius {limit:.4f} mm there)"))
     ordered = tuple(c for _, c in sorted(cutters.values(), key=lambda t: t[0]))
+    sides = {_screw((ps.tip_x, c.height, 0.0), (ps.tip_x, c.height, 1.0), 1, pg.SyncMove(lead_mm=1.0))[2]
+             for ps in passes for c in [ordered[ps.cutter]]}
     motion = WormMotion(part=part, blank_radius=stock.radius, cutters=ordered, passes=tuple(passes),
-                        source="machine", spindle_rpm=rpm, tool_side=+1, thread_span=(stock.z_lo, stock.z_hi))
+                        source="machine", spindle_rpm=rpm, tool_side=sides.pop() if len(sides) == 1 else +1,
+                        thread_span=(stock.z_lo, stock.z_hi))
     return LatheRun(motion=motion, events=tuple(events), moves_checked=checked)

@@ -23,8 +23,8 @@ def run(args) -> int:
     design = load_design(args.job)
     settings = hobbing_settings(design, args.mode)
     path, text, _ = write_program(args, design, hobbing_program(settings, design), f"hob-{settings.mode}")
-    r = settings.table_turns_per_hob_turn
-    print(f"wrote {path}: {text.count(chr(10))} lines, {settings.mode} infeed, table:hob {r.numerator}:{r.denominator} "
-          f"(exact), cross angle {settings.cross_angle_deg:.6f} deg (swivel {settings.swivel_from_90_deg:+.6f}), "
+    r = settings.c_per_b
+    print(f"wrote {path}: {text.count(chr(10))} lines, {settings.mode} infeed, C:B {r.numerator}:{r.denominator} "
+          f"(exact, ISO 841), cross angle {settings.cross_angle_deg:.6f} deg (swivel {settings.swivel_from_90_deg:+.6f}), "
           f"final centre distance {settings.centre_distance:.4f} mm")
     return 0
