@@ -53,9 +53,13 @@ def _near(section, key):
     base = BASE.get(section, {}).get(key.name, key.default)
     if not isinstance(base, (int, float)) or isinstance(base, bool) or base in (None, 0):
         return _valid_value(key)
+    # near, but inside the bounds: a near-default value is meant to be valid
+    lo = key.lo if key.lo is not None else -math.inf
+    hi = key.hi if key.hi is not None else math.inf
     if float not in key.kind:
-        return st.integers(max(int(key.lo or 0), base - 2), base + 2)
-    return st.floats(0.9, 1.1).map(lambda f: base * f)
+        return st.integers(max(int(key.lo or 0), base - 2), int(min(base + 2, hi)))
+    return st.floats(0.9, 1.1).map(lambda f: base * f).filter(
+        lambda v: (lo < v if key.lo_open else lo <= v) and (v < hi if key.hi_open else v <= hi))
 
 
 def _invalid_value(key):

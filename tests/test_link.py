@@ -382,7 +382,8 @@ def test_twenty_pollers_during_pushes_see_no_errors_and_no_torn_values(rig, bloc
     seen: list = []
     errors: list = []
     stop = threading.Event()
-    pollers = [rig.link(own_channel=True) for _ in range(n_pollers)]
+    # generous timeouts: this test is about torn values under load, not about the fault timeouts
+    pollers = [rig.link(own_channel=True, timeout_s=3.0) for _ in range(n_pollers)]
 
     def poll(link):
         last_gen = -1

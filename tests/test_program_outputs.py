@@ -71,7 +71,7 @@ def test_cli_lathe_and_hob(tmp_path, capsys):
     assert (tmp_path / "lathe-hob.linuxcnc.ngc").exists()
     assert main(["hob", str(job), "--dialect", "sinumerik", "--mode", "tangential", "-o", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "table:hob 2:41 (exact)" in out
+    assert "C:B -2:41 (exact, ISO 841)" in out
     back = read_program((tmp_path / "hob-tangential.sinumerik.mpf").read_text(), "sinumerik")
     (on,) = [c for c in back if isinstance(c, pg.GearCouplingOn)]
     assert on.ratio == Fraction(-2, 41) and on.leader2 == "Y"

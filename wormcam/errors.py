@@ -31,7 +31,13 @@ class PostprocessError(WormcamError):
 
 
 class LinkError(WormcamError):
-    """Talking to a controller failed; the controller's active settings are intact."""
+    """Talking to a controller failed.
+
+    What that means for the controller's active settings is the push's outcome,
+    not this class's: "not committed" (old settings verified intact) or
+    "unknown" (the commit was sent but not verified: pull to confirm); see
+    docs/registers.md.
+    """
 
 
 class LinkTimeout(LinkError):
