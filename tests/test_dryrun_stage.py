@@ -143,3 +143,18 @@ def test_infeed_faster_than_the_axis_allows_is_a_violation_with_its_line(tmp_pat
     assert ok["machine_checks"][f"program hob-radial {dialect}"]["checked"]["infeed_feed"] > 0
     assert not [x for x in ok["machine_checks"][f"program hob-radial {dialect}"]["violations"]
                 if x["check"] == "infeed_feed"]
+
+
+def test_programs_that_move_alike_are_cut_once(tmp_path):
+    """Identical read-back motions share one cut, and the report names the run it shares."""
+    from wormcam.programs import lathe_program_for
+
+    d = design_from({})
+    prog = lathe_program_for(d)
+    report = {"checks_failed": [], "outputs": [],
+              "_shared": _shared(d, {("lathe-worm", "linuxcnc"): prog, ("lathe-worm-again", "linuxcnc"): prog})}
+    dry = dry_run(d, tmp_path, report, sections=1, study=False, plots=False, sources=("programs",))
+    runs = dry["worm"]["runs"]
+    first, again = runs["program lathe-worm linuxcnc"], runs["program lathe-worm-again linuxcnc"]
+    assert "same_cut_as" not in first and again["same_cut_as"] == "program lathe-worm linuxcnc"
+    assert again["max_deviation_um"] == first["max_deviation_um"] and first["passed"]

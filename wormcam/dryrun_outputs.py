@@ -191,6 +191,16 @@ def dry_run(design: SetDesign, out: Path, report: dict, steps_per_tooth: int | N
     bar = _progress(n_wheel + (sum(STEPS_STUDY) // 8 if study else 0), "dry run: wheel sections")
     per_face: dict = {}
     plotted = set()
+    done: dict = {}
+
+    def cut_once(key, label: str, cut):
+        """The cut of a motion, made once: programs that read back to the same motion share it (a label says so)."""
+        if key in done:
+            return done[key][0], done[key][1]
+        r = cut()
+        done[key] = (r, label)
+        return r, None
+
     for run in runs:
         label = run["label"]
         # every run's checks, passed or not, so a reader sees that they ran
@@ -199,9 +209,10 @@ def dry_run(design: SetDesign, out: Path, report: dict, steps_per_tooth: int | N
             failed += rp.check_failures(label, run["violations"])
         if run["kind"] == "lathe":
             geom = getattr(design, run["part"])
-            r = wc.dry_run_worm(run["motion"], geom)
+            r, same = cut_once(("lathe", run["part"], run["motion"]), label,
+                               lambda: wc.dry_run_worm(run["motion"], geom))
             target = res["worm" if run["part"] == "worm" else "hob_thread"]
-            target["runs"][label] = rp.worm_summary(r)
+            target["runs"][label] = {**rp.worm_summary(r), **({"same_cut_as": same} if same else {})}
             failed += rp.worm_failures(label, r)
             if plots and (label.startswith("settings") or not r["passed"]) and run["part"] not in plotted:
                 plotted.add(run["part"]) if label.startswith("settings") else None
@@ -211,9 +222,10 @@ def dry_run(design: SetDesign, out: Path, report: dict, steps_per_tooth: int | N
                                      f"dry run of the {run['part']} thread: {label}")
                 outputs.append(f"dryrun/{name}")
         else:
-            r = wcut.dry_run_wheel(run["motion"], design, faces=faces, steps_per_tooth=spt,
-                                   progress=bar.update)
-            res["wheel"]["runs"][label] = rp.wheel_summary(r)
+            r, same = cut_once(("hobbing", run["motion"]), label,
+                               lambda: wcut.dry_run_wheel(run["motion"], design, faces=faces, steps_per_tooth=spt,
+                                                          progress=bar.update))
+            res["wheel"]["runs"][label] = {**rp.wheel_summary(r), **({"same_cut_as": same} if same else {})}
             failed += rp.wheel_failures(label, r)
             for sec in r["sections"]:
                 key = f"{sec['face_mm']:+.3f}"

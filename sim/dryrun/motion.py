@@ -112,8 +112,9 @@ class SyncPass:
     z_end: float
     start_angle: float
     p: float
-    thread: int | None = None
-    line: int | None = None
+    # labels, not motion: two programs that move alike compare equal (the dry run cuts them once)
+    thread: int | None = field(default=None, compare=False)
+    line: int | None = field(default=None, compare=False)
 
     @property
     def phase(self) -> float:
@@ -136,7 +137,7 @@ class WormMotion:
     blank_radius: float
     cutters: tuple[EdgeCutter, ...]
     passes: tuple[SyncPass, ...]
-    source: str = "settings"
+    source: str = field(default="settings", compare=False)
     z_ref: float = 0.0
     spindle_rpm: float | None = None
     tool_side: int = -1
@@ -188,7 +189,7 @@ class HobMotion:
     tangential_start: float = 0.0
     tangential_end: float = 0.0
     dwell_table_revs: float = 1.0
-    source: str = "settings"
+    source: str = field(default="settings", compare=False)
     lines: dict = field(default_factory=dict, compare=False)
     #: the hob's centre along the wheel axis w from the wheel's middle plane, mm (a head set off centre)
     hob_offset_along_w: float = 0.0
