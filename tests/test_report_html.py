@@ -165,10 +165,14 @@ def test_the_page_never_overflows_the_window(open_page, shots, name, width):
 def test_the_summary_is_the_first_screen(open_page, name):
     p = open_page(name)
     boxes = p.js("""() => [...document.querySelectorAll('#summary .num')].map(e => {
-        const r = e.getBoundingClientRect(); return [e.dataset.key || e.textContent, r.top, r.bottom, r.width]})""")
+        const r = e.getBoundingClientRect(), box = e.closest('.scroll, .card').getBoundingClientRect();
+        return [e.dataset.key || e.textContent, r.top, r.bottom, r.width,
+                r.left >= box.left - 0.5 && r.right <= box.right + 0.5]})""")
     assert len(boxes) >= 20
-    below = [k for k, top, bottom, w in boxes if bottom > HEIGHT or top < 0 or w == 0]
+    below = [k for k, top, bottom, w, inside in boxes if bottom > HEIGHT or top < 0 or w == 0]
     assert below == [], f"summary numbers outside the first {HEIGHT} px screen: {below}"
+    clipped = [k for k, *_, inside in boxes if not inside]
+    assert clipped == [], f"summary numbers cut off by their box: {clipped}"
     # the header comes first: the job and the verdict, the version and the machine definition
     head = p.page.inner_text("header.top")
     assert "PASSED" in head and "wormcam" in head and "machine:" in head

@@ -94,14 +94,13 @@ h2{font-size:1.15rem;margin:1.2rem 0 .6rem;padding-bottom:.25rem;border-bottom:2
 h3{font-size:.95rem;margin:.2rem 0 .4rem}
 .card{background:#fff;border:1px solid var(--line);border-radius:8px;padding:.7rem .9rem;min-width:0}
 .cards{display:flex;flex-wrap:wrap;gap:.8rem;align-items:stretch}
-.cards>.card{flex:1 1 15rem} .cards>.card.wide{flex:1 1 100%}
+.cards>.card{flex:1 1 19rem} .cards>.card.wide{flex:1 1 100%} .cards>#summary-push{flex-basis:14rem}
 .split{display:flex;flex-wrap:wrap;gap:.4rem 1.6rem;align-items:flex-start}
-.split>*{flex:1 1 20rem;min-width:0}
+.split>*{flex:1 1 18rem;min-width:0} .split>.scroll{flex:1 1 36rem} .split>dl{flex:0 1 20rem}
 dl.kv{display:grid;grid-template-columns:minmax(6rem,max-content) minmax(0,1fr);gap:.05rem .8rem;margin:0;
 font-size:.9rem}
-dl.kv dt{color:var(--muted)} dl.kv dd{margin:0;text-align:right;font-variant-numeric:tabular-nums;
-overflow-wrap:anywhere}
-.num{font-variant-numeric:tabular-nums;font-weight:600}
+dl.kv dt{color:var(--muted)} dl.kv dd{margin:0;text-align:right;font-variant-numeric:tabular-nums}
+.num{font-variant-numeric:tabular-nums;font-weight:600;white-space:nowrap}
 .unit{color:var(--muted);font-size:.85em;margin-left:.15em}
 .pass{color:var(--ok);font-weight:700} .fail{color:var(--bad);font-weight:700}
 .bar{height:.35rem;background:#e9ecef;border-radius:3px;overflow:hidden;margin:.1rem 0 .35rem}
@@ -120,7 +119,7 @@ svg.drawing{display:block;width:100%;height:auto;max-height:36rem}
 .setup-row>figure.setup{flex:4 1 30rem} .insets{flex:1 1 11rem;display:flex;flex-direction:column;gap:.8rem}
 .insets figure{margin:0} .insets svg.drawing{max-height:14rem}
 table.parts td,table.parts th{border:0;padding:.1rem .4rem .1rem 0;background:none}
-table.parts .bar{width:5rem}
+table.parts .bar{width:4rem} table.parts td.n{white-space:nowrap}
 details{background:#fff;border:1px solid var(--line);border-radius:6px;margin:.4rem 0;padding:.3rem .7rem;min-width:0}
 details>summary{cursor:pointer;font-weight:600}
 details details{border-color:#eceff2}
@@ -390,7 +389,7 @@ def _summary(report: dict) -> str:
         mc = (f"<p class='note'>machine checks: {run} run on {len(checks or {})} runs, "
               f"<span class='{'pass' if not bad else 'fail'}'>{bad} violation(s)</span></p>") if checks else ""
         cards.append(f"<div class='card' id='summary-dryrun'><h3>Dry run: worst deviation / tolerance</h3>"
-                     f"<table class='parts'>{parts}</table>{mc}</div>")
+                     f"<div class='scroll'><table class='parts'>{parts}</table></div>{mc}</div>")
     transports = _get(report, "link/transports")
     if isinstance(transports, dict) and transports:
         rows = "".join(f"<dt>{html.escape(name)}</dt><dd>{html.escape(str(t.get('outcome')))}, generation "

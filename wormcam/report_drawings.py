@@ -243,7 +243,7 @@ def hobbing_views(hobbing: dict, machine_hobbing: dict, design: dict) -> str:
     dx = 1.35 * r_wheel + hob_len / 2 + 24 * s           # where the second panel's origin sits on the page
     body: list[str] = []
 
-    def hob_bar(view: View, shift: float, width: float) -> np.ndarray:
+    def hob_bar(view: View, shift: float, width: float, hob_dir: np.ndarray = hob_dir) -> np.ndarray:
         def P(v):
             x, y = view.xy(v)
             return np.asarray((x + shift, y))
@@ -306,26 +306,26 @@ def hobbing_views(hobbing: dict, machine_hobbing: dict, design: dict) -> str:
     triad(plan, np.asarray((0.95 * r_wheel, -1.15 * r_wheel)))
     top_y = max(a_cd + r_hob, r_wheel) + 14 * s
     body.append(_t(0, top_y - 6 * s, "plan: seen from above", anchor="middle", size=3.0 * s, weight="bold"))
-    # -- along X: the swivel
-    hc = hob_bar(side, dx, 2 * r_hob * 0.45)
+    # -- along X: the swivel, a small one drawn at 6 degrees (said so) in its own direction
+    shown = swivel if abs(swivel) >= 6 or swivel == 0 else math.copysign(6, swivel)
+    hc = hob_bar(side, dx, 2 * r_hob * 0.45, _hob_axis(axes, shown))
     axis_top = np.asarray(side.xy(1.0 * r_wheel * axes["Z"])) + np.asarray((dx, 0))
     axis_bot = np.asarray(side.xy(-1.0 * r_wheel * axes["Z"])) + np.asarray((dx, 0))
     body.append(_line(axis_bot, axis_top, TABLE, 0.5 * s, f"{3 * s:.2f},{1.2 * s:.2f}", data_line="table-axis"))
     body.append(_t(axis_top[0] + 1.5 * s, axis_top[1] - 2 * s, "table axis", size=2.4 * s, colour=TABLE))
-    y0 = [np.asarray(side.xy(a_cd * axes["X"] + k * hob_len / 2 * axes["Y"])) + np.asarray((dx, 0)) for k in (-1, 1)]
+    y0 = [np.asarray(side.xy(a_cd * axes["X"] + k * 0.72 * hob_len * axes["Y"])) + np.asarray((dx, 0)) for k in (-1, 1)]
     body.append(_line(y0[0], y0[1], FAINT, 0.35 * s, f"{2 * s:.2f},{1 * s:.2f}", data_line="A=0"))
-    shown = swivel if abs(swivel) >= 6 or swivel == 0 else math.copysign(6, swivel)
     if swivel:
         y_dir = np.asarray(side.xy(axes["Y"]))
         start = math.degrees(math.atan2(y_dir[1], y_dir[0]))
         turn = shown if side.sense(axes["X"], 1) == "ccw" else -shown
-        body.append(_arc_arrow(hc, 0.42 * hob_len, start, turn, HOB, 0.6 * s, "ah-hob", data_rotation="swivel"))
+        body.append(_arc_arrow(hc, 0.68 * hob_len, start, turn, HOB, 0.6 * s, "ah-hob", data_rotation="swivel"))
     note = f" (drawn at {abs(shown):g}°)" if shown != swivel else ""
     body.append(_t(dx, -0.75 * r_wheel, f"swivel A {swivel:+.4f}°{note}", anchor="middle", size=2.8 * s, colour=HOB,
                    weight="bold", data_value=repr(swivel), data_key="machine_swivel_a_deg"))
     body.append(_t(dx, -0.75 * r_wheel - 3.8 * s, f"cross angle {hobbing['cross_angle_deg']:.4f}°", anchor="middle",
                    size=2.6 * s, colour=HOB, data_value=repr(hobbing["cross_angle_deg"]), data_key="cross_angle_deg"))
-    triad(side, np.asarray((dx - 0.5 * hob_len, -1.15 * r_wheel)))
+    triad(side, np.asarray((dx + 0.5 * hob_len, -1.15 * r_wheel)))
     body.append(_t(dx, top_y - 6 * s, "along X: from behind the head", anchor="middle", size=3.0 * s, weight="bold"))
-    box = (-1.35 * r_wheel, -1.35 * r_wheel, dx + hob_len / 2 + 26 * s, top_y)
+    box = (-1.35 * r_wheel, -1.35 * r_wheel, dx + 0.72 * hob_len + 22 * s, top_y)
     return _svg(box, "".join(body), "hobbing set-up: plan and view along X", "hobbing")
