@@ -94,9 +94,9 @@ def _arc_arrow(c, r, start_deg: float, sweep_deg: float, colour: str, width: flo
             f'fill="none" stroke="{colour}" stroke-width="{width:.3f}" marker-end="url(#{marker})"{attrs}/>')
 
 
-def _markers(scale: float) -> str:
+def _markers() -> str:
     return "<defs>" + "".join(
-        f'<marker id="{name}" viewBox="0 0 10 10" refX="8" refY="5" markerWidth="{6}" markerHeight="{6}" '
+        f'<marker id="{name}" viewBox="0 0 10 10" refX="8" refY="5" markerWidth="6" markerHeight="6" '
         f'orient="auto-start-reverse" markerUnits="strokeWidth"><path d="M0,0 L10,5 L0,10 z" fill="{c}"/></marker>'
         for name, c in (("ah-ink", INK), ("ah-t1", T1), ("ah-t2", T2), ("ah-hob", HOB), ("ah-table", TABLE))
     ) + "</defs>"
@@ -108,7 +108,7 @@ def _svg(box: tuple[float, float, float, float], body: str, label: str, kind: st
     return (f'<svg class="drawing" data-drawing="{kind}" role="img" '
             f'aria-label="{html.escape(label)}" viewBox="{x0:.3f} {-y1:.3f} {w:.3f} {h:.3f}" '
             f'preserveAspectRatio="xMidYMid meet" font-family="system-ui,sans-serif">'
-            f'<title>{html.escape(label)}</title>{_markers(1)}{body}</svg>')
+            f'<title>{html.escape(label)}</title>{_markers()}{body}</svg>')
 
 
 # --------------------------------------------------------------------------------------------------
