@@ -158,11 +158,11 @@ def lathe_view(lathe: dict, machine_lathe: dict, part: str = "worm") -> str:
         tx, anchor = shank_end[0], ("end" if post > 0 else "start")
         lines = [(f"{c['name']} cutter ({c['flank']} flank)", {"weight": "bold", "size": 2.7 * s}),
                  (f"{_f(abs(h))} mm {word} centre (Y{c['y_mm']:+.4f})",
-                  {"data_value": repr(h), "data_key": f"cutters.{i}.above_centre_mm", "cls": "height"}),
+                  {"data_value": repr(h), "data_field": f"cutters.{i}.above_centre_mm", "cls": "height"}),
                  (f"edge {c['edge_angle_deg']:.4f}°, rising towards {c['edge_rises_towards']}",
-                  {"data_value": repr(c["edge_angle_deg"]), "data_key": f"cutters.{i}.edge_angle_deg"}),
+                  {"data_value": repr(c["edge_angle_deg"]), "data_field": f"cutters.{i}.edge_angle_deg"}),
                  (f"tip X {_f(c['tip_x_mm'])} mm (X word {_f(2 * c['tip_x_mm'])})",
-                  {"data_value": repr(c["tip_x_mm"]), "data_key": f"cutters.{i}.tip_x_mm"})]
+                  {"data_value": repr(c["tip_x_mm"]), "data_field": f"cutters.{i}.tip_x_mm"})]
         step = 3.2 * s
         ys = [h + 3.0 * s + step * (len(lines) - 1 - k) for k in range(len(lines))] if h > 0 else \
              [h - 4.6 * s - step * k for k in range(len(lines))]
@@ -302,7 +302,7 @@ def hobbing_views(hobbing: dict, machine_hobbing: dict, design: dict) -> str:
     body.append(_line(a1, a0, INK, 0.3 * s, marker="ah-ink"))
     mid = (a0 + a1) / 2 + np.asarray((1.5 * s, 0))
     body.append(_t(mid[0], mid[1], f"centre distance {hobbing['centre_distance_mm']:.4f} mm", size=2.6 * s,
-                   data_value=repr(hobbing["centre_distance_mm"]), data_key="centre_distance_mm"))
+                   data_value=repr(hobbing["centre_distance_mm"]), data_field="centre_distance_mm"))
     triad(plan, np.asarray((0.95 * r_wheel, -1.15 * r_wheel)))
     top_y = max(a_cd + r_hob, r_wheel) + 14 * s
     body.append(_t(0, top_y - 6 * s, "plan: seen from above", anchor="middle", size=3.0 * s, weight="bold"))
@@ -322,9 +322,9 @@ def hobbing_views(hobbing: dict, machine_hobbing: dict, design: dict) -> str:
         body.append(_arc_arrow(hc, 0.68 * hob_len, start, turn, HOB, 0.6 * s, "ah-hob", data_rotation="swivel"))
     note = f" (drawn at {abs(shown):g}°)" if shown != swivel else ""
     body.append(_t(dx, -0.75 * r_wheel, f"swivel A {swivel:+.4f}°{note}", anchor="middle", size=2.8 * s, colour=HOB,
-                   weight="bold", data_value=repr(swivel), data_key="machine_swivel_a_deg"))
+                   weight="bold", data_value=repr(swivel), data_field="machine_swivel_a_deg"))
     body.append(_t(dx, -0.75 * r_wheel - 3.8 * s, f"cross angle {hobbing['cross_angle_deg']:.4f}°", anchor="middle",
-                   size=2.6 * s, colour=HOB, data_value=repr(hobbing["cross_angle_deg"]), data_key="cross_angle_deg"))
+                   size=2.6 * s, colour=HOB, data_value=repr(hobbing["cross_angle_deg"]), data_field="cross_angle_deg"))
     triad(side, np.asarray((dx + 0.5 * hob_len, -1.15 * r_wheel)))
     body.append(_t(dx, top_y - 6 * s, "along X: from behind the head", anchor="middle", size=3.0 * s, weight="bold"))
     box = (-1.35 * r_wheel, -1.35 * r_wheel, dx + 0.72 * hob_len + 22 * s, top_y)
