@@ -64,6 +64,10 @@ CAPTIONS = (
      "inside the trimmed region (no contact below the fillet)."),
     ("ease-off-", "The wheel flank as cut against the worm-conjugate flank: zero everywhere for a hob equal to the "
      "worm; for an oversize hob look for the eased-off edges and the contact left in the middle."),
+    ("tca-te", "The transmission error over one mesh cycle (arc-seconds): look for a flat line with an aligned set, "
+     "and for the peak-to-peak a misalignment adds; a jump is a hand-over between teeth or edge contact."),
+    ("tca-pattern", "The bearing pattern on the wheel flank (radius against face width), the union of the contact "
+     "ellipses: look for it in the middle of the flank, clear of the tip, the root and the face ends."),
 )
 
 STYLE = """
