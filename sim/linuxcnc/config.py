@@ -1,0 +1,169 @@
+"""LinuxCNC configurations (INI + HAL) generated from the machine definition.
+
+Two machines, both ISO 841 right-handed frames with trivial kinematics (the
+machine definition's axes are LinuxCNC's joints, one to one):
+
+* the lathe: X (the tip's horizontal distance from the centre plane, a radius
+  coordinate: the programs' X words are diameters, G7), Y (the cutter
+  height), Z (the spindle axis) and spindle 0, simulated by ``sim_spindle``
+  with its index pulse wired to ``spindle.0.index-enable`` (G33 waits for it);
+* the hobbing machine: X, Y, Z, A (swivel), B (hob), C (table), all rotary
+  axes in degrees with travel wide enough for a whole cycle of turns.
+
+Joints home where they stand (HOME_SEARCH_VEL = 0): the simulated machine has
+no switches, and position 0 of every joint is the machine's zero.  Feedback
+is the command (a perfect servo), so what is recorded is what LinuxCNC's
+trajectory planner and motion controller commanded, at the servo rate.
+
+The HAL ``sampler`` records one row per servo period: the commanded position
+of every joint, the spindle's position in revolutions (lathe), its index-enable
+bit, ``motion.program-line`` and ``motion.motion-type``.  :data:`COLUMNS`
+names them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+#: servo period, ns (1 kHz, LinuxCNC's usual rate)
+SERVO_PERIOD_NS = 1_000_000
+#: FIFO depth of the sampler, rows (halsampler empties it continuously)
+SAMPLER_DEPTH = 200_000
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One axis = one joint: letter, travel (min, max), max velocity (units/s) and acceleration (units/s^2)."""
+
+    letter: str
+    lo: float
+    hi: float
+    velocity: float
+    accel: float
+
+    @property
+    def rotary(self) -> bool:
+        return self.letter in "ABC"
+
+
+@dataclass(frozen=True)
+class MachineConfig:
+    """A LinuxCNC machine: its axes and whether it has a spindle with an index pulse."""
+
+    name: str
+    axes: tuple[Axis, ...]
+    spindle: bool
+
+    @property
+    def letters(self) -> str:
+        return "".join(a.letter for a in self.axes)
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        cols = ["sample"] + [a.letter.lower() for a in self.axes]
+        if self.spindle:
+            cols += ["spindle_revs", "index_enable"]
+        return tuple(cols + ["line", "motion_type"])
+
+
+def lathe_config(x_travel_mm: float, z_travel_mm: float, z_feed_limit_mm_per_min: float,
+                 z_accel_mm_per_s2: float, y_travel_mm: float = 100.0) -> MachineConfig:
+    """The lathe of the job's ``[lathe]`` limits: Z velocity and acceleration as the run-in assumes them.
+
+    ``x_travel_mm`` is a diameter (like the X words); the X axis is its half.
+    """
+    v, a = z_feed_limit_mm_per_min / 60.0, z_accel_mm_per_s2
+    return MachineConfig("wormcam-lathe", (
+        Axis("X", -1.0, x_travel_mm / 2, v, a),
+        Axis("Y", -y_travel_mm / 2, y_travel_mm / 2, v, a),
+        Axis("Z", -z_travel_mm / 2, z_travel_mm / 2, v, a)), spindle=True)
+
+
+def hobber_config(centre_distance_max_mm: float, tangential_travel_mm: float, infeed_feed_limit_mm_per_min: float,
+                  max_hob_rpm: float, max_table_rpm: float, accel_time_s: float = 0.05) -> MachineConfig:
+    """The hobbing machine of the job's ``[hobbing]`` limits.
+
+    B and C turn as far as a cycle needs (1e9 deg); their velocity is the rpm
+    limit (x 6 deg/s per rpm), reached in ``accel_time_s``.  The linear axes
+    reach their feed limit in the same time (they mostly rapid between cuts).
+    """
+    vl = max(infeed_feed_limit_mm_per_min / 60.0, 200.0)
+    vb, vc = max_hob_rpm * 6.0 * 1.05, max_table_rpm * 6.0 * 1.05
+    big = 1e9
+    return MachineConfig("wormcam-hobber", (
+        Axis("X", 0.0, centre_distance_max_mm, vl, vl / accel_time_s),
+        Axis("Y", -tangential_travel_mm / 2, tangential_travel_mm / 2, vl, vl / accel_time_s),
+        Axis("Z", -500.0, 500.0, vl, vl / accel_time_s),
+        Axis("A", -180.0, 180.0, 360.0, 360.0 / accel_time_s),
+        Axis("B", -big, big, vb, vb / accel_time_s),
+        Axis("C", -big, big, vc, vc / accel_time_s)), spindle=False)
+
+
+def ini_text(cfg: MachineConfig, display: str) -> str:
+    """The INI file; ``display`` is the DISPLAY line (program and its arguments)."""
+    lathe = cfg.spindle
+    vmax = max(a.velocity for a in cfg.axes if not a.rotary)
+    amax = max(a.accel for a in cfg.axes if not a.rotary)
+    out = [
+        "[EMC]", "VERSION = 1.1", f"MACHINE = {cfg.name}", "DEBUG = 0", "",
+        "[DISPLAY]", f"DISPLAY = {display}", f"LATHE = {int(lathe)}", "CYCLE_TIME = 0.100", "",
+        "[RS274NGC]", "PARAMETER_FILE = run.var", "", 
+        "[EMCMOT]", "EMCMOT = motmod", "COMM_TIMEOUT = 1.0", f"SERVO_PERIOD = {SERVO_PERIOD_NS}", "",
+        "[TASK]", "TASK = milltask", "CYCLE_TIME = 0.001", "",
+        "[HAL]", "HALFILE = machine.hal", "",
+        "[TRAJ]", f"COORDINATES = {' '.join(cfg.letters)}", "LINEAR_UNITS = mm", "ANGULAR_UNITS = degree",
+        f"DEFAULT_LINEAR_VELOCITY = {vmax:.6g}", f"MAX_LINEAR_VELOCITY = {vmax:.6g}",
+        f"DEFAULT_LINEAR_ACCELERATION = {amax:.6g}", f"MAX_LINEAR_ACCELERATION = {amax:.6g}", "",
+        "[EMCIO]", "EMCIO = io", "CYCLE_TIME = 0.100", "TOOL_TABLE = tool.tbl", "", 
+        "[KINS]", f"KINEMATICS = trivkins coordinates={cfg.letters.lower()}", f"JOINTS = {len(cfg.axes)}", "",
+    ]
+    for j, a in enumerate(cfg.axes):
+        kind = "ANGULAR" if a.rotary else "LINEAR"
+        lim = [f"MIN_LIMIT = {a.lo:.10g}", f"MAX_LIMIT = {a.hi:.10g}", f"MAX_VELOCITY = {a.velocity:.10g}",
+               f"MAX_ACCELERATION = {a.accel:.10g}"]
+        out += [f"[AXIS_{a.letter}]"] + lim + [""]
+        out += [f"[JOINT_{j}]", f"TYPE = {kind}"] + lim + [
+            "HOME = 0", "HOME_OFFSET = 0", "HOME_SEARCH_VEL = 0", "HOME_LATCH_VEL = 0", "HOME_SEQUENCE = 0", ""]
+    return "\n".join(out)
+
+
+def hal_text(cfg: MachineConfig) -> str:
+    """The HAL file: motion, perfect servo loops, the simulated spindle, tool-change loopback and the sampler."""
+    n = len(cfg.axes)
+    cols = "f" * n + ("fb" if cfg.spindle else "") + "ss"
+    out = [
+        "loadrt [KINS]KINEMATICS",
+        f"loadrt [EMCMOT]EMCMOT servo_period_nsec=[EMCMOT]SERVO_PERIOD num_joints=[KINS]JOINTS"
+        f" num_spindles=1",
+        f"loadrt sampler depth={SAMPLER_DEPTH} cfg={cols}",
+    ]
+    if cfg.spindle:
+        out += ["loadrt sim_spindle names=sim-spindle", "setp sim-spindle.scale 0.0166666666666667"]
+    out += ["addf motion-command-handler servo-thread"]
+    # the spindle turns first, so the motion controller reads this period's spindle position
+    if cfg.spindle:
+        out += ["addf sim-spindle servo-thread"]
+    out += ["addf motion-controller servo-thread", "addf sampler.0 servo-thread"]
+    for j in range(n):
+        out += [f"net j{j}-pos joint.{j}.motor-pos-cmd => joint.{j}.motor-pos-fb sampler.0.pin.{j}"]
+    k = n
+    if cfg.spindle:
+        out += ["net spindle-rpm spindle.0.speed-out => sim-spindle.velocity-cmd",
+                "net spindle-rps spindle.0.speed-out-rps => spindle.0.speed-in",
+                f"net spindle-revs sim-spindle.position-fb => spindle.0.revs sampler.0.pin.{k}",
+                f"net spindle-index spindle.0.index-enable <=> sim-spindle.index-enable sampler.0.pin.{k + 1}",
+                "setp spindle.0.at-speed 1"]
+        k += 2
+    else:
+        out += ["setp spindle.0.at-speed 1"]
+    out += [f"net line motion.program-line => sampler.0.pin.{k}",
+            f"net mtype motion.motion-type => sampler.0.pin.{k + 1}",
+            "net estop iocontrol.0.user-enable-out => iocontrol.0.emc-enable-in",
+            "net tool-prep iocontrol.0.tool-prepare => iocontrol.0.tool-prepared",
+            "net tool-change iocontrol.0.tool-change => iocontrol.0.tool-changed"]
+    return "\n".join(out) + "\n"
+
+
+def tool_table(numbers=(1, 2)) -> str:
+    """Tools with zero offsets: the simulator puts each tool's tip at the axis words."""
+    return "".join(f"T{t} P{t} X0 Z0 D0 ;tool {t}\n" for t in numbers)
