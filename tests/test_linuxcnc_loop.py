@@ -132,21 +132,46 @@ def test_the_worm_cut_from_linuxcncs_trajectory(lathe):
     assert all(p["x_spread_um"] == 0.0 for p in report["passes"])
 
 
-def test_a_machine_slower_than_the_job_says_cuts_a_lead_error_at_the_thread_start(lathe):
-    """Planted: the job's run-in is made for 500 mm/s^2; the machine accelerates Z at 40 mm/s^2.  The
-    acceleration (v^2/2a = 21 mm) outlasts the 12.6 mm run-in: the thread's start is cut at the wrong lead.
-    wormcam's own reading of the program cannot see it; LinuxCNC's trajectory does."""
+def _last_passes_started_closer(text: str, dz: float) -> str:
+    """``text`` with only the last pass of each cutter, each started ``dz`` mm closer to the thread."""
+    out, skip = [], False
+    for ln in text.splitlines():
+        m = re.search(r"pass (\d+)/(\d+)", ln)
+        if m:
+            skip = m.group(1) != m.group(2)
+        if skip:
+            if ln.startswith("G0 X") and out and out[-1] == "#G33":
+                skip = False
+            out.append("#G33" if ln.startswith("G33") else "#")
+            continue
+        z = re.fullmatch(r"G0 Z(\S+)", ln)
+        out.append(f"G0 Z{float(z.group(1)) - dz:.4f}" if z and float(z.group(1)) > 0 else ln)
+    return "\n".join(ln for ln in out if not ln.startswith("#")) + "\n"
+
+
+def test_a_run_in_shorter_than_the_acceleration_cuts_a_lead_error_at_the_thread_start(lathe):
+    """Planted: the full-depth passes started 10 mm closer to the thread, on a machine whose Z accelerates at
+    80 mm/s^2 (the job says 500).  The run-in left (3.5 mm and more) still covers the cutter's footprint, so
+    wormcam's own reading of the program cuts a right part; but LinuxCNC needs v^2/2a = 10.7 mm to lock
+    onto the spindle, and the thread's start is cut at the wrong lead."""
     from wormcam.linuxcnc_run import machine_config
 
     d, text, good, _ = lathe
     cfg = machine_config(d, "lathe")
-    slow = dataclasses.replace(cfg, axes=tuple(dataclasses.replace(a, accel=40.0) for a in cfg.axes))
-    report, traj = _run(d, "lathe", text, config=slow)
+    slow = dataclasses.replace(cfg, axes=tuple(dataclasses.replace(a, accel=80.0) if a.letter == "Z" else a
+                                               for a in cfg.axes))
+    planted = _last_passes_started_closer(text, 10.0)
+    assert len(_g33_lines(planted)) == 2
+    report, traj = _run(d, "lathe", planted, config=slow)
     assert report["program_read_back"]["max_deviation_um"] < TOL_UM
-    assert len(report["lock_inside_thread"]) == 6
-    # the lead error shows far above the index scatter
+    assert len(report["lock_inside_thread"]) >= 1
+    # the lead error, at the thread's start, far above the index scatter
     assert report["index_phased"]["max_deviation_um"] > 20 * TOL_UM
-    assert report["as_executed"]["max_deviation_um"] > good["index_spread_um"] + 20 * TOL_UM
+    worst = max(report["sections"], key=lambda s: math.inf if s["max_deviation_um"] is None else s["max_deviation_um"])
+    assert worst["z_centre_mm"] > d.thread_length / 4
+    # and the same program on the job's machine is cut right: it is the acceleration
+    again, _ = _run(d, "lathe", planted)
+    assert again["lock_inside_thread"] == [] and again["index_phased"]["max_deviation_um"] < TOL_UM
 
 
 # ---------------------------------------------------------------- the hobbing machine
@@ -173,8 +198,8 @@ def test_the_wheel_cut_from_linuxcncs_trajectory(hobber):
     assert report["as_executed"]["passed"] and report["as_executed"]["max_deviation_um"] < TOL_UM
     # blending: the full depth is reached a little after the programmed point, within the extra half revolution
     assert 1.0 < report["executed"]["dwell_table_revs"] < 1.5
-    assert report["executed"]["centre_distance_mm"] == pytest.approx(d.centre_distance if hasattr(d, "centre_distance")
-                                                                      else report["executed"]["centre_distance_mm"])
+    # full depth: the wheel's and the hob's pitch radii apart (120 + 40 mm), as LinuxCNC ended the infeed
+    assert report["executed"]["centre_distance_mm"] == pytest.approx(d.wheel.r_pitch + d.hob.r_pitch, abs=1e-6)
 
 
 # ---------------------------------------------------------------- bad input

@@ -52,6 +52,18 @@ def machine_config(design, machine: str):
     raise ConfigError(f"--machine={machine!r}: must be lathe or hobber")
 
 
+def _programmed_c_per_b(program) -> float:
+    """C/B as the program writes it: the table's over the hob's travel in its coordinated moves."""
+    b = c = None
+    db = dc = 0.0
+    for cmd in program.commands:
+        nb, nc = getattr(cmd, "b", None), getattr(cmd, "c", None)
+        if type(cmd).__name__ == "Feed" and nb is not None and nc is not None and b is not None and c is not None:
+            db, dc = db + nb - b, dc + nc - c
+        b, c = (nb if nb is not None else b), (nc if nc is not None else c)
+    return dc / db if db else math.nan
+
+
 def default_program(design, machine: str, part: str = "worm", mode: str | None = None) -> str:
     """The job's LinuxCNC program for ``machine``: the lathe program of ``part`` or the hobbing program."""
     from postprocessors import get_dialect
@@ -135,12 +147,14 @@ def linuxcnc_run(design, machine: str = "lathe", text: str | None = None, part: 
         motion, passes = cut.worm_motion_from_trajectory(traj, text, design.machine.lathe, tools, stock, part)
         phased, _ = cut.worm_motion_from_trajectory(traj, text, design.machine.lathe, tools, stock, part,
                                                     index_phase=True)
-        # sections a quarter axial pitch apart over the whole threaded length (each measures the space
-        # nearest its centre): every space is measured, the ones at the thread's ends too, where a short
-        # run-in (or run-out) leaves the lead wrong; the same for LinuxCNC's cut and the program read back
-        n_z = int(math.ceil((stock.z_hi - stock.z_lo) / (geom.axial_pitch / 4))) + 1
+        # sections half an axial pitch apart over the whole threaded length, in 4 half-planes (each
+        # measures the space nearest its centre, and a space at the thread's end lies whole within the
+        # threaded length in some half-plane): the ends are measured too, where a short run-in (or
+        # run-out) leaves the lead wrong; the same for LinuxCNC's cut and the program read back
+        n_z = int(math.ceil((stock.z_hi - stock.z_lo) / (geom.axial_pitch / 2))) + 1
         zc = [float(v) for v in np.linspace(stock.z_lo, stock.z_hi, n_z)]
-        as_run, ph, mine = (wc.dry_run_worm(m, geom, z_centres=zc) for m in (motion, phased, own["motion"]))
+        angles = tuple(np.arange(4) * math.pi / 2)
+        as_run, ph, mine = (wc.dry_run_worm(m, geom, angles=angles, z_centres=zc) for m in (motion, phased, own["motion"]))
         rpm = next((c.rpm for c in back.commands if type(c).__name__ == "SpindleOn"), None)
         quantum = geom.lead * (rpm or 0.0) / 60.0 * traj.period_s * 1e3
         index = [p["index_revs"] for p in passes if p["index_revs"] is not None]
@@ -154,7 +168,7 @@ def linuxcnc_run(design, machine: str = "lathe", text: str | None = None, part: 
             "index_spread_um": (max(index) - min(index)) * geom.lead * 1e3 if index else None,
             "thread_span_mm": [stock.z_lo, stock.z_hi], "z_centres_mm": zc,
             "sections": [{"z_centre_mm": r.get("z_centre_mm"), "angle_deg": r.get("angle_deg"),
-                          "max_deviation_um": r["max_deviation_um"]} for r in as_run["sections"]],
+                          "max_deviation_um": r["max_deviation_um"]} for r in ph["sections"]],
             "lock_inside_thread": [p["line"] for p in passes
                                    if not (p["lock_z_mm"] >= stock.z_hi or p["lock_z_mm"] <= stock.z_lo)],
         })
@@ -170,7 +184,7 @@ def linuxcnc_run(design, machine: str = "lathe", text: str | None = None, part: 
         faces = list(faces) if faces is not None else [0.0]
         as_run = wcut.dry_run_wheel(run.motion, design, faces=faces)
         mine = wcut.dry_run_wheel(own["motion"], design, faces=faces)
-        ratio = float(own["motion"].table_turns_per_hob_turn)
+        ratio = _programmed_c_per_b(back)
         coupling = cut.coupling_error(traj, ratio)
         coupling["max_um_at_pitch"] = math.radians(coupling["max_deg"]) * design.wheel.r_pitch * 1e3
         m = run.motion
