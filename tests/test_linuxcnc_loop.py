@@ -202,6 +202,19 @@ def test_the_wheel_cut_from_linuxcncs_trajectory(hobber):
     assert report["executed"]["centre_distance_mm"] == pytest.approx(d.wheel.r_pitch + d.hob.r_pitch, abs=1e-6)
 
 
+def test_a_reversed_table_run_on_linuxcnc_cuts_no_wheel(hobber):
+    """Planted: every C word negated (yesterday's left-handed coupling).  LinuxCNC runs it as written; the
+    recording shows C/B = +1/30, and the wheel cut from it has no teeth where the model has them."""
+    from wormcam.linuxcnc_run import default_program
+
+    d, good, _ = hobber
+    text = re.sub(r"C(-?)(\d)", lambda m: "C" + ("" if m.group(1) else "-") + m.group(2), default_program(d, "hobber"))
+    report, traj = _run(d, "hobber", text)
+    assert report["coupling"]["fitted_ratio"] == pytest.approx(+1 / 30, rel=1e-9)
+    assert not report["as_executed"]["passed"] and not report["program_read_back"]["passed"]
+    assert good["as_executed"]["passed"]
+
+
 # ---------------------------------------------------------------- bad input
 
 def test_a_program_linuxcnc_refuses_reports_its_message_and_line_and_leaves_nothing_running():
