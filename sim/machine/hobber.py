@@ -139,6 +139,7 @@ def run_hobbing_program(program, tool, blank: Blank, lines=None, mount: int = -1
     dwells, feeds, events = [], [], []
     checked = 0
     cut_floor = 0.0          # deepest clearance reached by cutting moves: what is already removed
+    in_step = None           # C per B of the cut so far (deg/deg)
 
     def words(p):
         return (p["x"], p["y"] or 0.0, math.radians(p["a"] or 0.0), p["z"] or 0.0)
@@ -152,6 +153,7 @@ def run_hobbing_program(program, tool, blank: Blank, lines=None, mount: int = -1
             feeds.append(cmd)
         if isinstance(cmd, pg.GearCouplingOn):
             coupling, ratio = cmd, cmd.ratio
+            in_step = float(cmd.ratio)
             where["ratio"] = line
         if isinstance(cmd, pg.GearCouplingOff):
             coupling = None
@@ -173,6 +175,13 @@ def run_hobbing_program(program, tool, blank: Blank, lines=None, mount: int = -1
                                       z0 + t * (z1 - z0))
             cutting = isinstance(cmd, pg.Feed) and (coupling is not None or coupled_move)
             turns = any(getattr(cmd, ax, None) is not None and getattr(cmd, ax) != pos[ax] for ax in ("b", "c", "y", "z"))
+            if turns and in_step is not None and new["b"] is not None and pos["b"] is not None \
+                    and (new["y"] or 0.0) == (pos["y"] or 0.0) and (new["z"] or 0.0) == (pos["z"] or 0.0):
+                # B and C still turning in the ratio of the cut (a blend into the retract): no new cut
+                db_, dc_ = (new["b"] - pos["b"]), ((new["c"] or 0.0) - (pos["c"] or 0.0))
+                turns = abs(dc_ - in_step * db_) > 1e-3
+            if coupled_move and pos["b"] is not None and new["b"] != pos["b"]:
+                in_step = ((new["c"] or 0.0) - (pos["c"] or 0.0)) / (new["b"] - pos["b"])
             if cutting:
                 cut_floor = min(cut_floor, float(gap.min()))
             elif turns and gap.min() < -TOUCH_MM and not coupled_move:
