@@ -48,3 +48,11 @@ def test_wormcam_run_is_the_whole_main_job(tmp_path):
     for name in ("report.html", "worm.stl", "wheel.stl", "fly-cutter.dxf", "wheel-grid.csv", "wormcam.eds",
                  "programs/lathe-worm.linuxcnc.ngc", "programs/hob-radial.sinumerik.mpf"):
         assert (tmp_path / name).stat().st_size > 0, name
+    # the setter's lines at the end say what report.json says: the paper's right-hand worm at a front post
+    # has T1 at Y-10.55, above centre (+Y points down there), and C = -B/30 (ISO facts 2, 4, 5)
+    lines = res.stdout.splitlines()
+    assert lines[1].endswith(": PASSED") and report["machine"]["name"] in lines[1]
+    c1 = report["settings"]["lathe_worm"]["cutters"][0]
+    assert f"T1 right-side Y{c1['y_mm']:+.4f} ({abs(c1['above_centre_mm']):.4f} mm ABOVE centre)" in lines[2]
+    assert "T1 right-side Y-10.5500" in lines[2] and "C:B -1:30 (+B)" in lines[3]
+    assert f"worm {report['dry_run']['worm']['max_deviation_um']:.2f} um" in lines[4]

@@ -11,6 +11,7 @@ from . import worm as wm
 from .design import SetDesign
 from .hobbing import hobbing_settings, hobbing_summary
 from .lathe import lathe_settings, lathe_summary
+from .tools import TOOL_NUMBERS
 
 
 def thread_summary(g: wm.ThreadGeometry) -> dict:
@@ -106,3 +107,32 @@ def format_summary(summary: dict, indent: int = 0) -> str:
         else:
             out.append(f"{pad}{key}: {value}\n")
     return "".join(out)
+
+
+def setter_lines(report: dict) -> list[str]:
+    """The few numbers a setter needs, from ``report.json``'s content: printed at the end of ``wormcam run``."""
+    out = [f"{report.get('job')} on '{(report.get('machine') or {}).get('name', '?')}': "
+           f"{'PASSED' if not report.get('checks_failed') else 'FAILED'}"]
+    settings = report.get("settings") or {}
+    lw = settings.get("lathe_worm")
+    if lw:
+        cutters = "; ".join(
+            f"T{TOOL_NUMBERS[c['name']]} {c['name']} Y{c['y_mm']:+.4f} ({abs(c['above_centre_mm']):.4f} mm "
+            f"{'ABOVE' if c['above_centre_mm'] > 0 else 'BELOW'} centre), edge {c['edge_angle_deg']:.4f} deg, "
+            f"tip X{2 * c['tip_x_mm']:.4f}" for c in lw["cutters"])
+        out.append(f"lathe ({lw.get('tool_post', '?')} tool post): {cutters}; lead {lw['lead_mm']:.6f} mm "
+                   f"{lw['hand']} hand, {lw['spindle_rpm']:g} rpm")
+    hb = settings.get("hobbing")
+    if hb:
+        r = hb["machine_c_per_b"]
+        out.append(f"hobbing ({hb['mode']}, {hb.get('tool', 'hob').replace('_', ' ')}): C:B {r['numerator']}:"
+                   f"{r['denominator']} ({hb['machine_b_direction']}), cross angle {hb['cross_angle_deg']:.6f} deg "
+                   f"(A {hb['machine_swivel_a_deg']:+.6f}), centre distance {hb['centre_distance_mm']:.4f} mm "
+                   f"(start {hb['centre_distance_start_mm']:.4f}), hob {hb['hob_rpm']:g} rpm")
+    dry = report.get("dry_run") or {}
+    parts = [(name, dry.get(key, {}).get("max_deviation_um")) for name, key in
+             (("worm", "worm"), ("hob thread", "hob_thread"), ("wheel", "wheel"))]
+    figures = ", ".join(f"{n} {v:.2f} um" for n, v in parts if v is not None)
+    if figures:
+        out.append(f"dry run: {figures} (tolerance {dry.get('tolerance_um', 1.0):g} um)")
+    return out

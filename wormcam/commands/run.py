@@ -23,7 +23,10 @@ def run(args) -> int:
 
     progress.QUIET = args.quiet
     report = run_job(load_design(args.job), args.output)
+    from ..summary import setter_lines
+
     print(f"wrote {len(report['outputs'])} outputs and report.json to {args.output}/")
+    print("\n".join(setter_lines(report)))
     if report["checks_failed"]:
         for check in report["checks_failed"]:
             print(f"CHECK FAILED: {check}", file=sys.stderr)
